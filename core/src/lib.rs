@@ -1,0 +1,16 @@
+//! ROS-free core of ftc: the Franka Panda and its drawer simulated in rapier3d,
+//! simulated joint drivers with fault models, kinematics, and the drawer task.
+//!
+//! One implementation, shared by the ROS 2 nodes, the evaluation and the
+//! Python trainer: the dynamics, the observation, the action mapping, the
+//! reward and the fault logic exist only here.
+#![warn(missing_docs)]
+
+pub mod assets;
+pub mod driver;
+pub mod error;
+pub mod fault;
+pub mod kinematics;
+pub mod urdf;
+
+pub use error::CoreError;
