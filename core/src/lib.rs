@@ -7,10 +7,14 @@
 #![warn(missing_docs)]
 
 pub mod assets;
+pub mod config;
 pub mod driver;
+pub mod env;
 pub mod error;
 pub mod fault;
 pub mod kinematics;
+pub mod physics;
+pub mod task;
 pub mod urdf;
 
 pub use error::CoreError;

@@ -1,0 +1,366 @@
+//! The drawer task declared as data: [`TaskConfig`], loaded from
+//! `assets/task.yaml`. Every threshold, weight, gain and timing of the task
+//! lives in that file; the code reads it from here.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{CoreError, Result};
+
+/// A pose in a parent frame: position in m, fixed-axis roll-pitch-yaw in rad.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseConfig {
+    /// Position in m.
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw in rad.
+    pub rpy: [f64; 3],
+}
+
+/// Where things are and how the world behaves.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneConfig {
+    /// Robot URDF, relative to the task file's folder.
+    pub robot_urdf: PathBuf,
+    /// Cabinet URDF, relative to the task file's folder.
+    pub cabinet_urdf: PathBuf,
+    /// Pose of the robot's base link in the world.
+    pub robot_base: PoseConfig,
+    /// Pose of the cabinet's root link in the world.
+    pub cabinet_base: PoseConfig,
+    /// Gravity in m/s², world frame.
+    pub gravity: [f64; 3],
+    /// Contact friction coefficient (dimensionless).
+    pub friction: f64,
+    /// Contact restitution (dimensionless).
+    pub restitution: f64,
+    /// Solver iterations per physics step.
+    pub solver_iterations: usize,
+}
+
+/// Timing of the task.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimingConfig {
+    /// Physics step in s.
+    pub physics_dt_s: f64,
+    /// Physics steps per control step.
+    pub decimation: u32,
+    /// Control steps per episode.
+    pub episode_steps: u32,
+}
+
+impl TimingConfig {
+    /// Control period in s.
+    pub fn control_dt_s(&self) -> f64 {
+        self.physics_dt_s * self.decimation as f64
+    }
+}
+
+/// The robot's joints, frames and reset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotConfig {
+    /// The seven arm joints, in order.
+    pub arm_joints: [String; 7],
+    /// The two finger joints (left, right).
+    pub finger_joints: [String; 2],
+    /// The robot's root link.
+    pub base_link: String,
+    /// The hand link.
+    pub hand_link: String,
+    /// The tool centre point link.
+    pub tcp_link: String,
+    /// Left finger link (it moves along the hand's +y).
+    pub left_finger_link: String,
+    /// Right finger link.
+    pub right_finger_link: String,
+    /// Offset of the robot grasp point from the fingers' midpoint, in the hand frame, m.
+    pub grasp_offset_in_hand: [f64; 3],
+    /// Default joint positions (7 arm in rad, 2 fingers in m).
+    pub default_pose: [f64; 9],
+    /// Half-width of the uniform reset noise on the arm joints, rad.
+    pub reset_noise_rad: f64,
+    /// A finger counts as closed on the handle only when pressing with at least this force, N.
+    pub grasp_min_finger_effort_n: f64,
+}
+
+/// Gains of one actuator group.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArmActuatorConfig {
+    /// Stiffness in N·m/rad.
+    pub stiffness: f64,
+    /// Damping in N·m·s/rad.
+    pub damping: f64,
+    /// Effort limit per joint in N·m.
+    pub effort: [f64; 7],
+}
+
+/// Gains of the finger actuators.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingerActuatorConfig {
+    /// Stiffness in N/m.
+    pub stiffness: f64,
+    /// Damping in N·s/m.
+    pub damping: f64,
+    /// Effort limit in N.
+    pub effort: f64,
+}
+
+/// The simulated drives.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorConfig {
+    /// Arm joints.
+    pub arm: ArmActuatorConfig,
+    /// Fingers.
+    pub fingers: FingerActuatorConfig,
+    /// Reflected rotor inertia of each arm joint, kg·m².
+    pub arm_armature: f64,
+    /// Reflected rotor inertia of each finger, kg.
+    pub finger_armature: f64,
+    /// A brake holds with this multiple of the joint's effort limit.
+    pub brake_effort_factor: f64,
+    /// Stiffness of a brake's hold, N·m/rad.
+    pub brake_stiffness: f64,
+    /// Damping of a brake's hold, N·m·s/rad.
+    pub brake_damping: f64,
+}
+
+/// The drawer.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrawerConfig {
+    /// The drawer's prismatic joint in the cabinet URDF.
+    pub joint: String,
+    /// The drawer's link.
+    pub link: String,
+    /// The handle bar's link (its colliders are what the fingers must hold).
+    pub handle_link: String,
+    /// Drawer grasp point in the drawer link's frame, m.
+    pub grasp_offset: [f64; 3],
+    /// Closing spring toward 0 m, N/m.
+    pub closing_stiffness: f64,
+    /// Damping of the closing drive, N·s/m (added to the URDF runner damping).
+    pub closing_damping: f64,
+}
+
+/// The observation's scales.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObservationConfig {
+    /// Joint velocities are multiplied by this.
+    pub velocity_scale: f64,
+    /// Every observation value is clamped to ±clip.
+    pub clip: f64,
+}
+
+/// The action mapping.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionConfig {
+    /// Actions are clamped to ±clip.
+    pub clip: f64,
+    /// target += speed_scale · dt · a · action_scale.
+    pub action_scale: f64,
+    /// Speed scale of the arm joints.
+    pub arm_speed_scale: f64,
+    /// Speed scale of the fingers.
+    pub finger_speed_scale: f64,
+}
+
+/// A bonus for opening the drawer past a threshold.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpenBonus {
+    /// Threshold in m.
+    pub above_m: f64,
+    /// A fixed bonus.
+    #[serde(default)]
+    pub value: f64,
+    /// A bonus of this multiple of the handle reward.
+    #[serde(default)]
+    pub handle_factor: f64,
+}
+
+/// Which reward to train with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardVariant {
+    /// The paper's reward.
+    Paper,
+    /// The paper's reward plus a grasp term and an end-effector speed penalty.
+    Grasp,
+}
+
+/// Reward weights and thresholds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RewardConfig {
+    /// Which reward.
+    pub variant: RewardVariant,
+    /// Weight of the distance term.
+    pub dist_weight: f64,
+    /// Weight of the rotation term.
+    pub rot_weight: f64,
+    /// Weight of the open term.
+    pub open_weight: f64,
+    /// Radius within which the distance reward doubles, m.
+    pub dist_bonus_radius_m: f64,
+    /// First opening bonus.
+    pub open_bonus_1: OpenBonus,
+    /// Second opening bonus.
+    pub open_bonus_2: OpenBonus,
+    /// Third opening bonus.
+    pub open_bonus_3: OpenBonus,
+    /// `grasp` variant: reward per step while both fingers hold the handle.
+    pub grasp_weight: f64,
+    /// `grasp` variant: end-effector speed above which the penalty starts, m/s.
+    pub ee_speed_comfort_mps: f64,
+    /// `grasp` variant: penalty per m/s above the comfort speed.
+    pub ee_speed_penalty: f64,
+}
+
+/// When the task is solved.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuccessConfig {
+    /// Success when the drawer is open more than this, m.
+    pub drawer_open_m: f64,
+}
+
+/// The whole task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskConfig {
+    /// Scene.
+    pub scene: SceneConfig,
+    /// Timing.
+    pub timing: TimingConfig,
+    /// Robot.
+    pub robot: RobotConfig,
+    /// Drives.
+    pub actuators: ActuatorConfig,
+    /// Drawer.
+    pub drawer: DrawerConfig,
+    /// Observation.
+    pub observation: ObservationConfig,
+    /// Action.
+    pub action: ActionConfig,
+    /// Reward.
+    pub reward: RewardConfig,
+    /// Success.
+    pub success: SuccessConfig,
+    /// Folder the URDF paths are relative to (the task file's folder).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+impl TaskConfig {
+    /// Loads a task file; URDF paths are resolved relative to its folder.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut cfg: TaskConfig =
+            serde_yaml::from_str(&text).map_err(|e| CoreError::yaml(path, &e))?;
+        cfg.base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        cfg.validate(path)?;
+        Ok(cfg)
+    }
+
+    /// The shipped task, `assets/task.yaml`.
+    pub fn shipped() -> Result<Self> {
+        Self::from_file(&crate::assets::asset("task.yaml"))
+    }
+
+    /// The robot URDF's path.
+    pub fn robot_urdf_path(&self) -> PathBuf {
+        self.base_dir.join(&self.scene.robot_urdf)
+    }
+
+    /// The cabinet URDF's path.
+    pub fn cabinet_urdf_path(&self) -> PathBuf {
+        self.base_dir.join(&self.scene.cabinet_urdf)
+    }
+
+    /// All nine actuated joint names: 7 arm then 2 fingers.
+    pub fn joint_names(&self) -> [&str; 9] {
+        let r = &self.robot;
+        [
+            &r.arm_joints[0],
+            &r.arm_joints[1],
+            &r.arm_joints[2],
+            &r.arm_joints[3],
+            &r.arm_joints[4],
+            &r.arm_joints[5],
+            &r.arm_joints[6],
+            &r.finger_joints[0],
+            &r.finger_joints[1],
+        ]
+    }
+
+    fn validate(&self, path: &Path) -> Result<()> {
+        let bad = |field: &str, value: f64, reason: &str| CoreError::InvalidValue {
+            field: format!("{}: {field}", path.display()),
+            value: value.to_string(),
+            reason: reason.into(),
+        };
+        let t = &self.timing;
+        if !(t.physics_dt_s > 0.0 && t.physics_dt_s.is_finite()) {
+            return Err(bad("timing.physics_dt_s", t.physics_dt_s, "must be > 0"));
+        }
+        if t.decimation == 0 {
+            return Err(bad("timing.decimation", 0.0, "must be ≥ 1"));
+        }
+        if t.episode_steps == 0 {
+            return Err(bad("timing.episode_steps", 0.0, "must be ≥ 1"));
+        }
+        if !(self.observation.clip > 0.0) {
+            return Err(bad("observation.clip", self.observation.clip, "must be > 0"));
+        }
+        if !(self.action.clip > 0.0) {
+            return Err(bad("action.clip", self.action.clip, "must be > 0"));
+        }
+        if !(self.success.drawer_open_m > 0.0) {
+            return Err(bad("success.drawer_open_m", self.success.drawer_open_m, "must be > 0"));
+        }
+        if self.robot.default_pose.iter().any(|v| !v.is_finite()) {
+            return Err(bad("robot.default_pose", f64::NAN, "must be finite"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_task_loads_with_the_authors_timing() {
+        let cfg = TaskConfig::shipped().unwrap();
+        assert_eq!(cfg.timing.decimation, 2);
+        assert_eq!(cfg.timing.episode_steps, 500);
+        assert!((cfg.timing.control_dt_s() - 1.0 / 60.0).abs() < 1e-12);
+        assert!(cfg.robot_urdf_path().exists());
+        assert!(cfg.cabinet_urdf_path().exists());
+    }
+
+    #[test]
+    fn unknown_field_names_file_and_line() {
+        let dir = std::env::temp_dir().join("ftc_cfg_test");
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(crate::assets::asset("task.yaml")).unwrap();
+        let bad = text.replace("decimation: 2", "decimation: 2\n  decimations: 3");
+        let p = dir.join("bad_task.yaml");
+        std::fs::write(&p, bad).unwrap();
+        let err = TaskConfig::from_file(&p).unwrap_err().to_string();
+        assert!(err.contains("bad_task.yaml:"), "{err}");
+        assert!(err.contains("decimations"), "{err}");
+    }
+}

@@ -1,0 +1,378 @@
+//! [`DrawerEnv`]: one simulated Panda with its nine joint drivers in front of
+//! the cabinet, running the drawer task. The nodes, the evaluation and the
+//! trainer all step this one type.
+
+use std::sync::Arc;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::TaskConfig;
+use crate::driver::{Actuation, DriverHealth, DriveGains, JointDriver, JointLimits, JointMeasurement, SimulatedDriver, StepContext};
+use crate::error::{CoreError, Result};
+use crate::fault::{
+    derive_seed, privileged_features, FaultRandomization, FaultyDriver, JointFault, Scenario, PRIVILEGED_FEATURES,
+};
+use crate::physics::{ContactReport, PandaScene, SceneState, NUM_JOINTS};
+use crate::task::{
+    apply_action, build_observation, compute_reward, EpisodeStats, RewardTerms, TaskFrames, ACTION_DIM, OBS_DIM,
+};
+
+/// A joint driver of the simulated arm: a healthy drive that faults can wrap.
+pub type PandaDriver = FaultyDriver<SimulatedDriver>;
+
+/// Which faults a reset puts on the arm.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum FaultPlan {
+    /// No faults.
+    #[default]
+    None,
+    /// The faults of a scenario, every episode.
+    Scenario(Scenario),
+    /// A fault drawn per episode (training).
+    Random(FaultRandomization),
+}
+
+/// The outcome of one control step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepResult {
+    /// The reward terms and their weighted total.
+    pub reward: RewardTerms,
+    /// The episode is over (success, time-out or a physics failure).
+    pub done: bool,
+    /// The drawer is open past the success threshold.
+    pub success: bool,
+    /// The episode ran out of time.
+    pub timeout: bool,
+    /// The physics produced a non-finite state (the episode is void).
+    pub failed: bool,
+    /// Both fingers hold the handle bar from either side.
+    pub grasping: bool,
+    /// Joint targets that had to be clamped into the joints' limits this step.
+    pub clamped_targets: u32,
+}
+
+/// One environment of the drawer task.
+pub struct DrawerEnv {
+    cfg: Arc<TaskConfig>,
+    scene: PandaScene,
+    drivers: [PandaDriver; NUM_JOINTS],
+    limits: [JointLimits; NUM_JOINTS],
+    targets: [f64; NUM_JOINTS],
+    plan: FaultPlan,
+    faulted_joint: Option<usize>,
+    step: u32,
+    seed: u64,
+    state: SceneState,
+    frames: TaskFrames,
+    contacts: ContactReport,
+    tcp_speed: f64,
+    stats: EpisodeStats,
+}
+
+impl DrawerEnv {
+    /// Builds the scene of `cfg` and resets it with seed 0.
+    pub fn new(cfg: Arc<TaskConfig>) -> Result<Self> {
+        let scene = PandaScene::new(&cfg)?;
+        let limits = scene.joint_limits();
+        let names = cfg.joint_names();
+        let a = &cfg.actuators;
+        let drivers: [PandaDriver; NUM_JOINTS] = std::array::from_fn(|i| {
+            let (gains, effort) = if i < 7 {
+                (DriveGains { stiffness: a.arm.stiffness, damping: a.arm.damping }, a.arm.effort[i])
+            } else {
+                (DriveGains { stiffness: a.fingers.stiffness, damping: a.fingers.damping }, a.fingers.effort)
+            };
+            FaultyDriver::new(SimulatedDriver::new(names[i], limits[i], gains, effort))
+        });
+        let state = scene.state();
+        let frames = TaskFrames::from_scene(&scene, &cfg);
+        let mut env = Self {
+            targets: state.position,
+            cfg,
+            scene,
+            drivers,
+            limits,
+            plan: FaultPlan::None,
+            faulted_joint: None,
+            step: 0,
+            seed: 0,
+            state,
+            frames,
+            contacts: ContactReport::default(),
+            tcp_speed: 0.0,
+            stats: EpisodeStats::default(),
+        };
+        env.reset(0);
+        Ok(env)
+    }
+
+    /// The shipped task (`assets/task.yaml`).
+    pub fn shipped() -> Result<Self> {
+        Self::new(Arc::new(TaskConfig::shipped()?))
+    }
+
+    /// The task config.
+    pub fn config(&self) -> &Arc<TaskConfig> {
+        &self.cfg
+    }
+
+    /// Sets which faults later resets apply (the current episode keeps its faults).
+    pub fn set_fault_plan(&mut self, plan: FaultPlan) {
+        self.plan = plan;
+    }
+
+    /// The fault plan.
+    pub fn fault_plan(&self) -> &FaultPlan {
+        &self.plan
+    }
+
+    /// Starts a new episode: arm at the default pose plus uniform noise (from
+    /// `seed`), drawer closed, targets at the start pose, faults from the plan.
+    pub fn reset(&mut self, seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let r = &self.cfg.robot;
+        let mut q = r.default_pose;
+        for (i, qi) in q.iter_mut().enumerate().take(7) {
+            let noise = rng.random_range(-r.reset_noise_rad..=r.reset_noise_rad);
+            *qi = (*qi + noise).clamp(self.limits[i].lower, self.limits[i].upper);
+        }
+        self.scene.reset(&q, 0.0);
+        for (i, d) in self.drivers.iter_mut().enumerate() {
+            d.clear_fault();
+            d.reset(derive_seed(seed, i as u64));
+        }
+        self.faulted_joint = None;
+        match &self.plan {
+            FaultPlan::None => {}
+            FaultPlan::Scenario(s) => {
+                for f in &s.faults {
+                    if let Some(i) = self.cfg.joint_names().iter().position(|n| *n == f.joint) {
+                        self.drivers[i].set_fault(Some(f.fault()));
+                        self.faulted_joint.get_or_insert(i);
+                    }
+                }
+            }
+            FaultPlan::Random(rand_cfg) => {
+                if let Some((i, fault)) = rand_cfg.sample(&mut rng) {
+                    self.drivers[i].set_fault(Some(fault));
+                    self.faulted_joint = Some(i);
+                }
+            }
+        }
+        self.seed = seed;
+        self.step = 0;
+        self.state = self.scene.state();
+        self.targets = self.state.position;
+        self.refresh();
+        self.stats = EpisodeStats::default();
+    }
+
+    /// Injects (`Some`) or clears (`None`) a fault on joint `index` (0..9) now.
+    /// The next reset applies the fault plan again.
+    pub fn set_fault(&mut self, index: usize, fault: Option<JointFault>) -> Result<()> {
+        if index >= NUM_JOINTS {
+            return Err(CoreError::InvalidValue {
+                field: "joint index".into(),
+                value: index.to_string(),
+                reason: format!("the arm has {NUM_JOINTS} joints"),
+            });
+        }
+        if let Some(f) = &fault {
+            f.validate()?;
+        }
+        self.drivers[index].set_fault(fault);
+        Ok(())
+    }
+
+    /// Clears every joint's fault now.
+    pub fn clear_faults(&mut self) {
+        for d in &mut self.drivers {
+            d.clear_fault();
+        }
+    }
+
+    /// The index of a joint by name.
+    pub fn joint_index(&self, name: &str) -> Result<usize> {
+        let names = self.cfg.joint_names();
+        names.iter().position(|n| *n == name).ok_or_else(|| CoreError::UnknownJoint {
+            name: name.into(),
+            known: names.join(", "),
+        })
+    }
+
+    /// One control step driven by a policy action (9 values in [-1, 1]),
+    /// mapped onto the joint targets as the authors' environment does.
+    pub fn step_action(&mut self, action: &[f32; ACTION_DIM]) -> StepResult {
+        apply_action(&mut self.targets, action, &self.limits, &self.cfg);
+        self.advance(0)
+    }
+
+    /// One control step toward absolute joint position targets (7 rad, 2 m),
+    /// the ROS forward-command path. Refused (the previous targets hold) if a
+    /// value is not finite. Targets beyond a joint's limits are clamped and
+    /// counted in [`StepResult::clamped_targets`].
+    pub fn step_targets(&mut self, targets: &[f64; NUM_JOINTS]) -> Result<StepResult> {
+        if let Some((index, &value)) = targets.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(CoreError::NonFinite { what: "joint targets".into(), index, value });
+        }
+        let mut clamped = 0;
+        for i in 0..NUM_JOINTS {
+            let t = targets[i].clamp(self.limits[i].lower, self.limits[i].upper);
+            clamped += u32::from(t != targets[i]);
+            self.targets[i] = t;
+        }
+        Ok(self.advance(clamped))
+    }
+
+    /// One control step holding the current targets (what the drives do when
+    /// commands stop: the watchdog's hold).
+    pub fn step_hold(&mut self) -> StepResult {
+        self.advance(0)
+    }
+
+    /// Sets every target to the measured position: the arm holds where it is.
+    pub fn hold_position(&mut self) {
+        self.targets = self.state.position;
+    }
+
+    fn advance(&mut self, clamped_targets: u32) -> StepResult {
+        let dt = self.cfg.timing.control_dt_s();
+        let ctx = StepContext { step: self.step, time: self.step as f64 * dt };
+        let mut actuation = [Actuation::Limp; NUM_JOINTS];
+        for (i, d) in self.drivers.iter_mut().enumerate() {
+            let m = JointMeasurement {
+                position: self.state.position[i],
+                velocity: self.state.velocity[i],
+                effort: self.state.effort[i],
+            };
+            actuation[i] = d.actuate(self.targets[i], &m, &ctx);
+        }
+        for _ in 0..self.cfg.timing.decimation {
+            self.scene.substep(&actuation);
+        }
+        self.step += 1;
+        let prev_drawer = self.state.drawer_position;
+        self.state = self.scene.state();
+        self.refresh();
+
+        let reward = compute_reward(&self.state, &self.frames, &self.contacts, self.tcp_speed, &self.cfg);
+        let grasping = crate::task::is_grasping(&self.frames, &self.contacts);
+        let s = &mut self.stats;
+        s.steps = self.step;
+        s.return_ += reward.total;
+        let travel = (self.state.drawer_position - prev_drawer).max(0.0);
+        s.drawer_travel_m += travel;
+        if grasping {
+            s.grasped_travel_m += travel;
+        }
+        s.peak_ee_speed_mps = s.peak_ee_speed_mps.max(self.tcp_speed);
+        for i in 0..NUM_JOINTS {
+            let ratio = self.state.velocity[i].abs() / self.limits[i].max_velocity;
+            s.peak_joint_speed_ratio = s.peak_joint_speed_ratio.max(ratio);
+        }
+        let success = self.state.drawer_position > self.cfg.success.drawer_open_m;
+        if success && !s.success {
+            s.success = true;
+            s.completion_time_s = Some(self.step as f64 * dt);
+        }
+        let failed = self.scene.went_non_finite() || !self.state.position.iter().all(|q| q.is_finite());
+        let timeout = self.step >= self.cfg.timing.episode_steps;
+        StepResult {
+            reward,
+            done: success || timeout || failed,
+            success,
+            timeout,
+            failed,
+            grasping,
+            clamped_targets,
+        }
+    }
+
+    fn refresh(&mut self) {
+        self.frames = TaskFrames::from_scene(&self.scene, &self.cfg);
+        self.contacts = self.scene.contacts();
+        self.tcp_speed = self.scene.tcp_velocity().norm();
+    }
+
+    /// Writes the 23-value observation of the current state into `out`.
+    pub fn observe(&self, out: &mut [f32; OBS_DIM]) {
+        build_observation(&self.state, &self.frames, &self.limits, &self.cfg, out);
+    }
+
+    /// The critic-only privileged features: which joint carries this
+    /// episode's fault and whether it is active now. Never given to the actor.
+    pub fn privileged(&self) -> [f32; PRIVILEGED_FEATURES] {
+        let active = self.faulted_joint.is_some_and(|j| self.drivers[j].is_fault_active());
+        privileged_features(self.faulted_joint, active)
+    }
+
+    /// The measured state of the joints and the drawer.
+    pub fn state(&self) -> &SceneState {
+        &self.state
+    }
+
+    /// Measured state of joint `i`.
+    pub fn measurement(&self, i: usize) -> JointMeasurement {
+        JointMeasurement {
+            position: self.state.position[i],
+            velocity: self.state.velocity[i],
+            effort: self.state.effort[i],
+        }
+    }
+
+    /// The current joint targets (7 rad, 2 m).
+    pub fn targets(&self) -> &[f64; NUM_JOINTS] {
+        &self.targets
+    }
+
+    /// The joints' limits.
+    pub fn limits(&self) -> &[JointLimits; NUM_JOINTS] {
+        &self.limits
+    }
+
+    /// The task frames (grasp points, hand and drawer poses) of the current state.
+    pub fn frames(&self) -> &TaskFrames {
+        &self.frames
+    }
+
+    /// Health of joint `i`'s driver.
+    pub fn health(&self, i: usize) -> DriverHealth {
+        self.drivers[i].health()
+    }
+
+    /// The drivers (for diagnostics).
+    pub fn drivers(&self) -> &[PandaDriver; NUM_JOINTS] {
+        &self.drivers
+    }
+
+    /// The scene (poses, contacts, kinematics).
+    pub fn scene(&self) -> &PandaScene {
+        &self.scene
+    }
+
+    /// Control steps taken in this episode.
+    pub fn step_index(&self) -> u32 {
+        self.step
+    }
+
+    /// Simulated time of this episode, s.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.cfg.timing.control_dt_s()
+    }
+
+    /// The seed of this episode's reset.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// This episode's statistics so far.
+    pub fn stats(&self) -> &EpisodeStats {
+        &self.stats
+    }
+
+    /// Current tool-centre-point speed, m/s.
+    pub fn tcp_speed(&self) -> f64 {
+        self.tcp_speed
+    }
+}

@@ -1,0 +1,420 @@
+//! [`PandaScene`]: the world holding the arm, the cabinet and its drawer, and
+//! the per-substep application of the joint drivers' [`Actuation`]s.
+
+use nalgebra::{Isometry3, Point3, SVector, Vector3};
+use rapier3d::prelude::*;
+
+use super::builder::{build_urdf, BuildOptions, CollisionClass, LinkBody};
+use super::convert::{from_pose, from_vec, to_vec};
+use crate::config::TaskConfig;
+use crate::driver::{Actuation, JointLimits};
+use crate::error::{CoreError, Result};
+use crate::kinematics::ArmKinematics;
+use crate::urdf;
+
+/// Actuated joints of the Panda: 7 arm joints, then the 2 fingers.
+pub const NUM_JOINTS: usize = 9;
+
+const ARM_GROUP: Group = Group::GROUP_1;
+const CABINET_GROUP: Group = Group::GROUP_2;
+const DRAWER_GROUP: Group = Group::GROUP_3;
+
+/// One moving joint of the scene.
+#[derive(Clone, Copy, Debug)]
+struct JointSlot {
+    handle: MultibodyJointHandle,
+    /// Index of its link in the multibody.
+    link_id: usize,
+    /// Index of its degree of freedom in the multibody's generalized coordinates.
+    dof: usize,
+    revolute: bool,
+    limits: JointLimits,
+}
+
+impl JointSlot {
+    fn axis(&self) -> JointAxis {
+        if self.revolute {
+            JointAxis::AngX
+        } else {
+            JointAxis::LinX
+        }
+    }
+}
+
+/// The measured state of the scene's joints.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SceneState {
+    /// Joint positions: 7 arm (rad), 2 fingers (m).
+    pub position: [f64; NUM_JOINTS],
+    /// Joint velocities: rad/s, m/s.
+    pub velocity: [f64; NUM_JOINTS],
+    /// Drive efforts of the last substep: N·m, N.
+    pub effort: [f64; NUM_JOINTS],
+    /// Drawer opening in m (0 = closed).
+    pub drawer_position: f64,
+    /// Drawer speed in m/s (positive = opening).
+    pub drawer_velocity: f64,
+}
+
+/// Which fingers touch the handle bar.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ContactReport {
+    /// The left finger's pad touches the handle.
+    pub left_on_handle: bool,
+    /// The right finger's pad touches the handle.
+    pub right_on_handle: bool,
+}
+
+/// The arm, the cabinet and the drawer in one rapier world.
+pub struct PandaScene {
+    world: PhysicsWorld,
+    joints: [JointSlot; NUM_JOINTS],
+    drawer: JointSlot,
+    hand: LinkBody,
+    tcp: LinkBody,
+    left_finger: LinkBody,
+    right_finger: LinkBody,
+    drawer_link: LinkBody,
+    left_colliders: Vec<ColliderHandle>,
+    right_colliders: Vec<ColliderHandle>,
+    handle_colliders: Vec<ColliderHandle>,
+    kinematics: ArmKinematics,
+    gravity_base: Vector3<f64>,
+    brake_stiffness: f64,
+    brake_damping: f64,
+    brake_effort_factor: f64,
+    effort: [f64; NUM_JOINTS],
+    speed_caps: u64,
+    non_finite: bool,
+}
+
+fn slot_of(world: &PhysicsWorld, handle: MultibodyJointHandle, revolute: bool, limits: JointLimits) -> JointSlot {
+    let (mb, link_id) = world.multibody_joints.get(handle).expect("joint just inserted");
+    let dof = (0..link_id)
+        .map(|id| mb.link(id).map_or(0, |l| l.joint.ndofs()))
+        .sum();
+    JointSlot { handle, link_id, dof, revolute, limits }
+}
+
+impl PandaScene {
+    /// Builds the scene of `cfg`: both URDFs, the drives' armature, the
+    /// drawer's spring, damping and friction.
+    pub fn new(cfg: &TaskConfig) -> Result<Self> {
+        let robot_path = cfg.robot_urdf_path();
+        let cabinet_path = cfg.cabinet_urdf_path();
+        let robot_urdf = urdf::load(&robot_path)?;
+        let cabinet_urdf = urdf::load(&cabinet_path)?;
+        let kinematics = ArmKinematics::from_urdf(&robot_urdf, &cfg.robot.base_link, &cfg.robot.tcp_link)?;
+
+        let mut world = PhysicsWorld::new();
+        let s = &cfg.scene;
+        world.gravity = to_vec(&Vector3::from(s.gravity));
+        world.integration_parameters.dt = cfg.timing.physics_dt_s as f32;
+        world.integration_parameters.num_solver_iterations = s.solver_iterations.max(1);
+
+        let base = pose(&s.robot_base);
+        let arm_opts = BuildOptions {
+            class: CollisionClass { memberships: ARM_GROUP, filter: CABINET_GROUP | DRAWER_GROUP },
+            friction: s.friction as f32,
+            restitution: s.restitution as f32,
+        };
+        let arm = build_urdf(&mut world, &robot_urdf, &base, &arm_opts, &robot_path)?;
+        let cabinet_opts = BuildOptions {
+            class: CollisionClass { memberships: CABINET_GROUP, filter: ARM_GROUP },
+            ..arm_opts
+        };
+        let cabinet = build_urdf(&mut world, &cabinet_urdf, &pose(&s.cabinet_base), &cabinet_opts, &cabinet_path)?;
+        // The drawer's own colliders: a separate group, so they never touch the carcass.
+        let drawer_lb = cabinet.link(&cfg.drawer.link, &cabinet_path)?;
+        for (_, c) in world.colliders.iter_mut() {
+            if c.parent() == Some(drawer_lb.body) {
+                c.set_collision_groups(InteractionGroups::new(DRAWER_GROUP, ARM_GROUP, InteractionTestMode::And));
+            }
+        }
+
+        // Until its first forward kinematics a fixed-root multibody counts its
+        // root as 6 free dofs; settle that before reading dof indices.
+        for j in arm.joints.iter().chain(&cabinet.joints) {
+            let (mb, _) = world.multibody_joints.get_mut(j.handle).expect("joint");
+            mb.forward_kinematics(&world.bodies, true);
+        }
+
+        let names = cfg.joint_names();
+        let mut joints = Vec::with_capacity(NUM_JOINTS);
+        for (i, name) in names.iter().enumerate() {
+            let j = arm.joint(name, &robot_path)?;
+            let effort_cfg = if i < 7 { cfg.actuators.arm.effort[i] } else { cfg.actuators.fingers.effort };
+            let limits = JointLimits {
+                lower: j.limit.lower,
+                upper: j.limit.upper,
+                max_velocity: j.limit.velocity,
+                max_effort: j.limit.effort.min(effort_cfg),
+            };
+            joints.push(slot_of(&world, j.handle, j.revolute, limits));
+        }
+        let joints: [JointSlot; NUM_JOINTS] = joints.try_into().expect("nine joints");
+
+        let dj = cabinet.joint(&cfg.drawer.joint, &cabinet_path)?;
+        let drawer = slot_of(
+            &world,
+            dj.handle,
+            dj.revolute,
+            JointLimits {
+                lower: dj.limit.lower,
+                upper: dj.limit.upper,
+                max_velocity: dj.limit.velocity,
+                max_effort: dj.limit.effort,
+            },
+        );
+        let (runner_damping, runner_friction) = dj.dynamics;
+
+        // Drive armature, no artificial joint damping on the arm (the PD damps it).
+        {
+            let (mb, _) = world.multibody_joints.get_mut(joints[0].handle).expect("arm");
+            for (i, slot) in joints.iter().enumerate() {
+                mb.armature_mut()[slot.dof] =
+                    if i < 7 { cfg.actuators.arm_armature } else { cfg.actuators.finger_armature } as f32;
+                mb.damping_mut()[slot.dof] = 0.0;
+            }
+        }
+        {
+            let (mb, link_id) = world.multibody_joints.get_mut(drawer.handle).expect("drawer");
+            mb.damping_mut()[drawer.dof] = (runner_damping + cfg.drawer.closing_damping) as f32;
+            mb.frictions_mut()[drawer.dof] = runner_friction as f32;
+            if let Some(link) = mb.link_mut(link_id) {
+                link.joint.set_spring(0, cfg.drawer.closing_stiffness as f32, 0.0);
+            }
+        }
+        for slot in joints.iter().chain(std::iter::once(&drawer)) {
+            let (mb, _) = world.multibody_joints.get_mut(slot.handle).expect("joint");
+            mb.forward_kinematics(&world.bodies, true);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+
+        let colliders = |lb: &super::builder::BuiltRobot, name: &str, path: &std::path::Path| {
+            lb.link_colliders.get(name).cloned().ok_or_else(|| CoreError::Urdf {
+                path: path.to_path_buf(),
+                message: format!("link {name:?} has no collision geometry"),
+            })
+        };
+        let r = &cfg.robot;
+        let gravity_base = base.rotation.inverse() * Vector3::from(s.gravity);
+        let mut scene = Self {
+            left_colliders: colliders(&arm, &r.left_finger_link, &robot_path)?,
+            right_colliders: colliders(&arm, &r.right_finger_link, &robot_path)?,
+            handle_colliders: colliders(&cabinet, &cfg.drawer.handle_link, &cabinet_path)?,
+            hand: arm.link(&r.hand_link, &robot_path)?,
+            tcp: arm.link(&r.tcp_link, &robot_path)?,
+            left_finger: arm.link(&r.left_finger_link, &robot_path)?,
+            right_finger: arm.link(&r.right_finger_link, &robot_path)?,
+            drawer_link: drawer_lb,
+            world,
+            joints,
+            drawer,
+            kinematics,
+            gravity_base,
+            brake_stiffness: cfg.actuators.brake_stiffness,
+            brake_damping: cfg.actuators.brake_damping,
+            brake_effort_factor: cfg.actuators.brake_effort_factor,
+            effort: [0.0; NUM_JOINTS],
+            speed_caps: 0,
+            non_finite: false,
+        };
+        scene.reset(&r.default_pose, 0.0);
+        Ok(scene)
+    }
+
+    /// The joints' limits (URDF position and speed; effort = the lower of URDF and actuator).
+    pub fn joint_limits(&self) -> [JointLimits; NUM_JOINTS] {
+        self.joints.map(|s| s.limits)
+    }
+
+    /// The arm's kinematic model (from the same URDF).
+    pub fn kinematics(&self) -> &ArmKinematics {
+        &self.kinematics
+    }
+
+    /// Teleports the arm to `q` (7 rad + 2 m) and the drawer to `drawer` (m),
+    /// all at rest. In place: no world rebuild.
+    pub fn reset(&mut self, q: &[f64; NUM_JOINTS], drawer: f64) {
+        let targets = q.iter().copied().zip(self.joints.iter()).chain(std::iter::once((drawer, &self.drawer)));
+        for (value, slot) in targets {
+            let (mb, link_id) = self.world.multibody_joints.get_mut(slot.handle).expect("joint");
+            let value = value.clamp(slot.limits.lower, slot.limits.upper);
+            if let Some(link) = mb.link_mut(link_id) {
+                let current = coordinate(&link.joint, slot.revolute);
+                link.joint.apply_displacement(&[(value - current) as f32]);
+            }
+        }
+        for handle in [self.joints[0].handle, self.drawer.handle] {
+            let (mb, _) = self.world.multibody_joints.get_mut(handle).expect("multibody");
+            mb.generalized_velocity_mut().fill(0.0);
+            mb.forward_kinematics(&self.world.bodies, false);
+            mb.update_rigid_bodies(&mut self.world.bodies, false);
+        }
+        for (_, body) in self.world.bodies.iter_mut() {
+            body.set_linvel(Vector::ZERO, false);
+            body.set_angvel(AngVector::ZERO, false);
+        }
+        self.effort = [0.0; NUM_JOINTS];
+        self.non_finite = false;
+    }
+
+    /// Advances the world by one physics step (`timing.physics_dt_s`) with
+    /// each joint driven as its driver asked, then caps every joint's speed at
+    /// its limit (the drives never exceed the Franka's joint speed limits).
+    pub fn substep(&mut self, actuation: &[Actuation; NUM_JOINTS]) {
+        let state = self.state();
+        let mut q_arm = SVector::<f64, 7>::zeros();
+        q_arm.copy_from_slice(&state.position[..7]);
+        let tau_g = self.kinematics.gravity_compensation(&q_arm, &self.gravity_base);
+
+        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0].handle).expect("arm");
+        for (i, (slot, act)) in self.joints.iter().zip(actuation).enumerate() {
+            let (q, v) = (state.position[i], state.velocity[i]);
+            let g = if i < 7 { tau_g[i] } else { 0.0 };
+            let (target, k, d, max, effort) = match *act {
+                Actuation::Drive { target, gains, max_effort, gravity_compensation } => {
+                    let ff = if gravity_compensation { g } else { 0.0 };
+                    let k = gains.stiffness;
+                    // A force-based PD drive adds the feed-forward torque as a target offset.
+                    let t = if k > 0.0 { target + ff / k } else { target };
+                    let effort = (k * (target - q) - gains.damping * v + ff).clamp(-max_effort, max_effort);
+                    (t, k, gains.damping, max_effort, effort)
+                }
+                Actuation::Brake { position } => {
+                    let max = self.brake_effort_factor * slot.limits.max_effort;
+                    let effort = (self.brake_stiffness * (position - q) - self.brake_damping * v).clamp(-max, max);
+                    (position, self.brake_stiffness, self.brake_damping, max, effort)
+                }
+                Actuation::Limp => (q, 0.0, 0.0, 0.0, 0.0),
+            };
+            self.effort[i] = effort;
+            if let Some(link) = mb.link_mut(slot.link_id) {
+                let axis = slot.axis();
+                link.joint
+                    .data
+                    .set_motor(axis, target as f32, 0.0, k as f32, d as f32)
+                    .set_motor_max_force(axis, max as f32);
+            }
+        }
+
+        self.world.step();
+
+        // Speed limits, every substep.
+        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0].handle).expect("arm");
+        let mut capped = false;
+        {
+            let mut v = mb.generalized_velocity_mut();
+            for slot in &self.joints {
+                let lim = slot.limits.max_velocity as f32;
+                let x = v[slot.dof];
+                if x.abs() > lim {
+                    v[slot.dof] = x.clamp(-lim, lim);
+                    capped = true;
+                }
+            }
+        }
+        if capped {
+            self.speed_caps += 1;
+            mb.update_rigid_bodies(&mut self.world.bodies, false);
+        }
+        if !mb.generalized_velocity().iter().all(|x| x.is_finite()) {
+            self.non_finite = true;
+        }
+    }
+
+    /// Joint positions, velocities and efforts, and the drawer's state.
+    pub fn state(&self) -> SceneState {
+        let mut s = SceneState { effort: self.effort, ..Default::default() };
+        for (i, slot) in self.joints.iter().enumerate() {
+            let (q, v) = self.read(slot);
+            s.position[i] = q;
+            s.velocity[i] = v;
+        }
+        let (q, v) = self.read(&self.drawer);
+        s.drawer_position = q;
+        s.drawer_velocity = v;
+        s
+    }
+
+    fn read(&self, slot: &JointSlot) -> (f64, f64) {
+        let (mb, _) = self.world.multibody_joints.get(slot.handle).expect("joint");
+        let link = mb.link(slot.link_id).expect("link");
+        let q = coordinate(&link.joint, slot.revolute);
+        let v = mb.generalized_velocity()[slot.dof] as f64;
+        (q, v)
+    }
+
+    fn link_pose(&self, lb: &LinkBody) -> Isometry3<f64> {
+        from_pose(self.world.bodies[lb.body].position()) * lb.offset
+    }
+
+    /// World pose of the hand (`panda_hand`).
+    pub fn hand_pose(&self) -> Isometry3<f64> {
+        self.link_pose(&self.hand)
+    }
+
+    /// World pose of the tool centre point.
+    pub fn tcp_pose(&self) -> Isometry3<f64> {
+        self.link_pose(&self.tcp)
+    }
+
+    /// World poses of the left and right finger links.
+    pub fn finger_poses(&self) -> (Isometry3<f64>, Isometry3<f64>) {
+        (self.link_pose(&self.left_finger), self.link_pose(&self.right_finger))
+    }
+
+    /// World pose of the drawer link.
+    pub fn drawer_pose(&self) -> Isometry3<f64> {
+        self.link_pose(&self.drawer_link)
+    }
+
+    /// Linear velocity of the tool centre point in the world, m/s.
+    pub fn tcp_velocity(&self) -> Vector3<f64> {
+        let p: Point3<f64> = self.tcp_pose().translation.vector.into();
+        from_vec(self.world.bodies[self.tcp.body].velocity_at_point(to_vec(&p.coords)))
+    }
+
+    /// Which finger pads touch the handle bar now.
+    pub fn contacts(&self) -> ContactReport {
+        let touches = |fingers: &[ColliderHandle]| {
+            fingers.iter().any(|&f| {
+                self.handle_colliders.iter().any(|&h| {
+                    self.world
+                        .narrow_phase
+                        .contact_pair(f, h)
+                        .is_some_and(|p| p.has_any_active_contact())
+                })
+            })
+        };
+        ContactReport {
+            left_on_handle: touches(&self.left_colliders),
+            right_on_handle: touches(&self.right_colliders),
+        }
+    }
+
+    /// Substeps in which some joint's speed had to be capped, since construction.
+    pub fn speed_caps(&self) -> u64 {
+        self.speed_caps
+    }
+
+    /// Whether the physics produced a non-finite velocity since the last reset.
+    pub fn went_non_finite(&self) -> bool {
+        self.non_finite
+    }
+}
+
+fn coordinate(joint: &MultibodyJoint, revolute: bool) -> f64 {
+    let c = joint.coords();
+    (if revolute { c[3] } else { c[0] }) as f64
+}
+
+fn pose(p: &crate::config::PoseConfig) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz;
+    let [r, pi, yaw] = p.rpy;
+    Isometry3::from_parts(
+        nalgebra::Translation3::new(x, y, z),
+        nalgebra::UnitQuaternion::from_euler_angles(r, pi, yaw),
+    )
+}

@@ -1,0 +1,14 @@
+//! The drawer task of the authors' Isaac Lab `franka_cabinet` environment:
+//! the observation, the action mapping, the reward terms and the episode
+//! statistics. Each is a pure function of the scene's state and the task
+//! config, so the nodes, the evaluation and the trainer all share them.
+
+mod action;
+mod observation;
+mod reward;
+mod stats;
+
+pub use action::{apply_action, ACTION_DIM};
+pub use observation::{build_observation, TaskFrames, OBS_DIM};
+pub use reward::{compute_reward, is_grasping, RewardTerms};
+pub use stats::EpisodeStats;
