@@ -217,10 +217,9 @@ impl DrawerEnv {
             return Err(CoreError::NonFinite { what: "joint targets".into(), index, value });
         }
         let mut clamped = 0;
-        for i in 0..NUM_JOINTS {
-            let t = targets[i].clamp(self.limits[i].lower, self.limits[i].upper);
-            clamped += u32::from(t != targets[i]);
-            self.targets[i] = t;
+        for ((slot, &t), l) in self.targets.iter_mut().zip(targets).zip(&self.limits) {
+            *slot = t.clamp(l.lower, l.upper);
+            clamped += u32::from(*slot != t);
         }
         Ok(self.advance(clamped))
     }

@@ -7,7 +7,9 @@
 #![warn(missing_docs)]
 
 pub mod assets;
+pub mod batch;
 pub mod config;
+pub mod controller;
 pub mod driver;
 pub mod env;
 pub mod error;

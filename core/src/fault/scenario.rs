@@ -290,10 +290,9 @@ mod tests {
     ];
 
     fn load_err(text: &str) -> String {
-        let e = Scenario::load_str(text, "scenarios/bad.yaml", &PANDA)
+        Scenario::load_str(text, "scenarios/bad.yaml", &PANDA)
             .unwrap_err()
-            .to_string();
-        e
+            .to_string()
     }
 
     #[test]

@@ -45,10 +45,12 @@ impl ArmKinematics {
     pub fn potential_energy(&self, q: &JointVector, gravity_base: &Vector3<f64>) -> f64 {
         let frames = self.chain_frames(q);
         let mut v = -gravity_base.dot(&self.tree.frame_moment[0]);
-        for k in 0..DOF {
-            let f = &frames[k];
-            let m = self.tree.frame_mass[k + 1];
-            let moment = f.rotation * self.tree.frame_moment[k + 1] + f.translation.vector * m;
+        for (f, (&m, local)) in frames.iter().zip(
+            self.tree.frame_mass[1..]
+                .iter()
+                .zip(&self.tree.frame_moment[1..]),
+        ) {
+            let moment = f.rotation * local + f.translation.vector * m;
             v -= gravity_base.dot(&moment);
         }
         v

@@ -4,7 +4,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The rotation vector (axis × angle, rad, angle in [0, π]) of `r`:
-/// the ω with exp([ω]×) = r.
+/// the ω with `exp([ω]×) = r`.
 ///
 /// Uses θ = 2·atan2(‖v‖, w) on the quaternion (w, v), which keeps full
 /// relative precision for tiny angles (an `acos(w)` loses half the digits).

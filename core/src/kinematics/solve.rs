@@ -63,9 +63,8 @@ impl ArmKinematics {
         let mut rng: Option<ChaCha8Rng> = None;
         let mut q = self.apply_step(q0, &JointVector::zeros(), 0.0, usable);
         let mut best = (f64::INFINITY, q, f64::INFINITY, f64::INFINITY);
-        let (mut iterations, mut restarts, mut attempt) = (0, 0, 0);
-        // Best squared error of this attempt, and its value `stall_window` ago.
-        let (mut attempt_best, mut window_best) = (f64::INFINITY, f64::INFINITY);
+        let (mut iterations, mut restarts) = (0, 0);
+        let mut attempt = Attempt::new();
         let mask = &params.task_mask;
         loop {
             let (pose, jac) = self.forward_and_jacobian(&q);
@@ -90,22 +89,12 @@ impl ArmKinematics {
                 break;
             }
             if let Some((t0, budget)) = start {
-                if iterations % 8 == 0 && t0.elapsed() >= budget {
+                // The clock is read every 8th iteration (~25 ns a read).
+                if iterations & 7 == 0 && t0.elapsed() >= budget {
                     break;
                 }
             }
-            attempt_best = attempt_best.min(err2);
-            let stalled =
-                params.stall_window > 0 && attempt > 0 && attempt % params.stall_window == 0 && {
-                    let r2 = params.stall_ratio * params.stall_ratio;
-                    let stuck = attempt_best > r2 * window_best;
-                    window_best = attempt_best;
-                    stuck
-                };
-            if attempt == 0 {
-                window_best = err2;
-            }
-            if params.random_restarts && (attempt >= params.restart_after || stalled) {
+            if attempt.stalled(err2, params) && params.random_restarts {
                 let rng = rng.get_or_insert_with(|| ChaCha8Rng::seed_from_u64(params.seed));
                 let fresh = self.random_configuration(rng);
                 for i in 0..DOF {
@@ -114,15 +103,13 @@ impl ArmKinematics {
                     }
                 }
                 restarts += 1;
-                attempt = 0;
-                attempt_best = f64::INFINITY;
-                window_best = f64::INFINITY;
+                attempt = Attempt::new();
                 continue;
             }
             let dq = Self::dls_direction(&jac, &e, params, usable);
             q = self.apply_step(&q, &dq, params.step, usable);
             iterations += 1;
-            attempt += 1;
+            attempt.iterations += 1;
         }
         IkSolution {
             q: best.1,
@@ -132,6 +119,53 @@ impl ArmKinematics {
             orientation_error_rad: best.3,
             converged: false,
         }
+    }
+}
+
+/// Progress of one attempt (from `q0` or from one random restart).
+struct Attempt {
+    /// Iterations taken in this attempt.
+    iterations: usize,
+    /// Smallest squared task error seen (m² and rad² summed).
+    best: f64,
+    /// `best` at the start of the current stall window.
+    window_start: f64,
+    /// Iteration count at which the current stall window ends.
+    window_end: usize,
+}
+
+impl Attempt {
+    fn new() -> Self {
+        Self {
+            iterations: 0,
+            best: f64::INFINITY,
+            window_start: f64::INFINITY,
+            window_end: 0,
+        }
+    }
+
+    /// Records the squared error `err2` at the start of an iteration and
+    /// says whether the attempt should be given up: after
+    /// `params.restart_after` iterations, or when the error norm fell by
+    /// less than `params.stall_ratio` over the last `params.stall_window`
+    /// iterations. Never before the attempt's first iteration.
+    fn stalled(&mut self, err2: f64, params: &IkParams) -> bool {
+        self.best = self.best.min(err2);
+        if self.iterations == 0 {
+            self.window_start = self.best;
+            self.window_end = params.stall_window;
+            return false;
+        }
+        if self.iterations >= params.restart_after {
+            return true;
+        }
+        if params.stall_window > 0 && self.iterations >= self.window_end {
+            self.window_end = self.iterations + params.stall_window;
+            let stuck = self.best > params.stall_ratio * params.stall_ratio * self.window_start;
+            self.window_start = self.best;
+            return stuck;
+        }
+        false
     }
 }
 
@@ -221,6 +255,21 @@ mod tests {
     }
 
     #[test]
+    fn zero_restart_budget_still_iterates() {
+        // restart_after = 0 must not restart before any step (an endless loop).
+        let k = panda();
+        let target = Isometry3::translation(3.0, 0.0, 0.5);
+        let params = IkParams {
+            restart_after: 0,
+            max_iterations: 100,
+            timeout: None,
+            ..IkParams::default()
+        };
+        let sol = k.solve(&k.mid_configuration(), &target, &params);
+        assert_eq!((sol.iterations, sol.restarts), (100, 99));
+    }
+
+    #[test]
     fn unreachable_target_reports_best_effort() {
         let k = panda();
         let target = Isometry3::translation(3.0, 0.0, 0.5);
@@ -238,21 +287,37 @@ mod tests {
         assert!(sol.iterations <= 500);
     }
 }
+
+/// Regression: with a constant damping λ = 0.01 the solver never reached
+/// 1e-5 on this pose (20,000 iterations, 1,010 restarts, best 1.4e-5 m): the
+/// target's smallest singular value is 1.4e-3, so λ² = 1e-4 ≫ σ² made each
+/// step remove only ~2 % of the error along that direction, every attempt
+/// stalled at the same near-singular solution. The default λ = 1e-3
+/// converges in ~10 iterations.
 #[cfg(test)]
-mod tmp_probe {
+mod regression_damping_stalled_near_singular_pose {
     use super::*;
     use crate::kinematics::test_util::panda;
+
     #[test]
-    fn probe() {
+    fn default_damping_converges_near_singular_pose() {
         let k = panda();
-        let goal = JointVector::from_column_slice(&[-0.8237111323838038, -0.4293357161086966, 0.07959907018517542, -0.45727758934295704, -0.021667930747614417, 1.6573835736752847, 1.1703929750161595]);
-        let target = k.forward(&goal);
-        for d in [1e-2, 3e-3, 1e-3, 1e-4, 1e-5] {
-            for seed in 0..5 {
-            let params = IkParams { timeout: None, damping: d, seed, ..IkParams::default() };
-            let sol = k.solve(&k.mid_configuration(), &target, &params);
-            println!("d {d} seed {seed}: conv {} it {} restarts {}", sol.converged, sol.iterations, sol.restarts);
-            }
-        }
+        let goal = JointVector::from_column_slice(&[
+            -0.823_711_132_383_803_8,
+            -0.429_335_716_108_696_6,
+            0.079_599_070_185_175_42,
+            -0.457_277_589_342_957_04,
+            -0.021_667_930_747_614_417,
+            1.657_383_573_675_284_7,
+            1.170_392_975_016_159_5,
+        ]);
+        let sigma_min = k.jacobian(&goal).svd(false, false).singular_values.min();
+        assert!(sigma_min < 2e-3, "{sigma_min}");
+        let params = IkParams {
+            timeout: None,
+            ..IkParams::default()
+        };
+        let sol = k.solve(&k.mid_configuration(), &k.forward(&goal), &params);
+        assert!(sol.converged && sol.iterations < 50, "{sol:?}");
     }
 }

@@ -111,6 +111,10 @@ impl PandaScene {
         world.gravity = to_vec(&Vector3::from(s.gravity));
         world.integration_parameters.dt = cfg.timing.physics_dt_s as f32;
         world.integration_parameters.num_solver_iterations = s.solver_iterations.max(1);
+        // No warm start: a reset must not inherit the last episode's contact
+        // impulses, so an episode depends only on its seed and actions.
+        world.integration_parameters.warmstart_coefficient = 0.0;
+        world.integration_parameters.warmstart_joints = false;
 
         let base = pose(&s.robot_base);
         let arm_opts = BuildOptions {
@@ -242,8 +246,14 @@ impl PandaScene {
             let (mb, link_id) = self.world.multibody_joints.get_mut(slot.handle).expect("joint");
             let value = value.clamp(slot.limits.lower, slot.limits.upper);
             if let Some(link) = mb.link_mut(link_id) {
-                let current = coordinate(&link.joint, slot.revolute);
-                link.joint.apply_displacement(&[(value - current) as f32]);
+                // Displacements are added in f32: a second pass makes the
+                // coordinate exactly `value` whatever it was before, so a
+                // reset does not depend on the previous episode.
+                let target = value as f32;
+                for _ in 0..2 {
+                    let current = coordinate(&link.joint, slot.revolute) as f32;
+                    link.joint.apply_displacement(&[target - current]);
+                }
             }
         }
         for handle in [self.joints[0].handle, self.drawer.handle] {

@@ -1,0 +1,254 @@
+//! The Jacobian pseudo-inverse IK baseline in its three modes.
+
+use std::path::Path;
+
+use nalgebra::Isometry3;
+use serde::{Deserialize, Serialize};
+
+use crate::config::TaskConfig;
+use crate::error::{CoreError, Result};
+use crate::kinematics::{ArmKinematics, IkParams, JointVector};
+use crate::physics::NUM_JOINTS;
+
+use super::{Controller, ControllerInput, DrawerTrajectory, FaultDetector};
+
+/// Settings of the IK baseline (`assets/controllers/ik_baseline.yaml`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IkBaselineConfig {
+    /// Pre-grasp point distance in front of the handle, m.
+    pub pregrasp_back_m: f64,
+    /// How far the hand pulls the drawer, m.
+    pub pull_m: f64,
+    /// Duration of the move to the pre-grasp pose, s.
+    pub to_pregrasp_s: f64,
+    /// Duration of the approach to the handle, s.
+    pub approach_s: f64,
+    /// Duration of the finger closing, s.
+    pub close_s: f64,
+    /// Duration of the pull, s.
+    pub pull_s: f64,
+    /// Finger opening while approaching, m.
+    pub finger_open_m: f64,
+    /// Finger target when closed on the handle, m.
+    pub finger_closed_m: f64,
+    /// Step of the paper's IK iteration (dimensionless).
+    pub plan_step: f64,
+    /// Tolerance of the paper's IK iteration (m and rad).
+    pub plan_tolerance: f64,
+    /// Iteration cap per planned waypoint.
+    pub plan_max_iterations: usize,
+    /// Damping λ of the closed-loop DLS step (m).
+    pub closed_loop_damping: f64,
+    /// Tracking error beyond which a joint is suspect, rad.
+    pub detect_threshold_rad: f64,
+    /// Consecutive suspect steps before a joint is declared failed.
+    pub detect_window_steps: u32,
+}
+
+impl IkBaselineConfig {
+    /// Loads the settings from a YAML file.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io { path: path.into(), source })?;
+        serde_yaml::from_str(&text).map_err(|e| CoreError::yaml(path, &e))
+    }
+
+    /// The shipped settings.
+    pub fn shipped() -> Result<Self> {
+        Self::from_file(&crate::assets::asset("controllers/ik_baseline.yaml"))
+    }
+}
+
+/// Which IK controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum IkMode {
+    /// The paper's method: the joint trajectory is solved once with the
+    /// nominal model, then played open loop.
+    Planned,
+    /// Resolved-rate control from the measured joints every cycle.
+    ClosedLoop,
+    /// Closed loop; detects a failed joint from commanded vs measured motion
+    /// and drops its Jacobian column.
+    FaultAware,
+    /// Closed loop with the failed joints read from `/diagnostics`: an
+    /// analysis yardstick, not a controller a robot would have.
+    FaultAwareOracle,
+}
+
+impl IkMode {
+    /// The CLI/ROS name of the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            IkMode::Planned => "ik",
+            IkMode::ClosedLoop => "ik-closed-loop",
+            IkMode::FaultAware => "ik-fault-aware",
+            IkMode::FaultAwareOracle => "ik-fault-aware-oracle",
+        }
+    }
+
+    /// Parses a CLI/ROS name.
+    pub fn from_name(name: &str) -> Result<Self> {
+        [IkMode::Planned, IkMode::ClosedLoop, IkMode::FaultAware, IkMode::FaultAwareOracle]
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| CoreError::InvalidValue {
+                field: "IK mode".into(),
+                value: name.into(),
+                reason: "expected ik, ik-closed-loop, ik-fault-aware or ik-fault-aware-oracle".into(),
+            })
+    }
+}
+
+/// The IK baseline controller.
+pub struct IkBaseline {
+    mode: IkMode,
+    cfg: IkBaselineConfig,
+    task: std::sync::Arc<TaskConfig>,
+    kin: ArmKinematics,
+    trajectory: Option<DrawerTrajectory>,
+    plan: Vec<[f64; NUM_JOINTS]>,
+    detector: FaultDetector,
+    /// Last step's command offsets (cmd − q) and measured positions.
+    last: Option<([f64; 7], [f64; 7])>,
+    max_velocity: [f64; 7],
+    dt: f64,
+}
+
+impl IkBaseline {
+    /// A controller of `mode` for the task `task`.
+    pub fn new(mode: IkMode, cfg: IkBaselineConfig, task: std::sync::Arc<TaskConfig>) -> Result<Self> {
+        let robot = crate::urdf::load(&task.robot_urdf_path())?;
+        let kin = ArmKinematics::from_urdf(&robot, &task.robot.base_link, &task.robot.tcp_link)?;
+        let max_velocity = std::array::from_fn(|i| kin.limits()[i].max_velocity);
+        Ok(Self {
+            max_velocity,
+            detector: FaultDetector::new(cfg.detect_threshold_rad, cfg.detect_window_steps),
+            dt: task.timing.control_dt_s(),
+            mode,
+            cfg,
+            task,
+            kin,
+            trajectory: None,
+            plan: Vec::new(),
+            last: None,
+        })
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> IkMode {
+        self.mode
+    }
+
+    /// The planned trajectory, once reset.
+    pub fn trajectory(&self) -> Option<&DrawerTrajectory> {
+        self.trajectory.as_ref()
+    }
+
+    /// The fault detector's verdicts.
+    pub fn detector(&self) -> &FaultDetector {
+        &self.detector
+    }
+
+    /// The arm's kinematics.
+    pub fn kinematics(&self) -> &ArmKinematics {
+        &self.kin
+    }
+
+    /// The paper's offline plan: each control step's waypoint solved with
+    /// the nominal model from the previous solution (step 0.01, tol 1e-4).
+    fn make_plan(&mut self, start: &JointVector) {
+        let traj = self.trajectory.as_ref().expect("trajectory");
+        let params = IkParams {
+            step: self.cfg.plan_step,
+            damping: 0.0,
+            adaptive_damping: false,
+            position_tolerance_m: self.cfg.plan_tolerance,
+            orientation_tolerance_rad: self.cfg.plan_tolerance,
+            max_iterations: self.cfg.plan_max_iterations,
+            random_restarts: false,
+            timeout: None,
+            ..IkParams::default()
+        };
+        self.plan.clear();
+        let mut q = *start;
+        for k in 0..=self.task.timing.episode_steps {
+            let (pose, fingers) = traj.sample((k + 1) as f64 * self.dt);
+            q = self.kin.solve(&q, &pose, &params).q;
+            let mut row = [fingers; NUM_JOINTS];
+            row[..7].copy_from_slice(q.as_slice());
+            self.plan.push(row);
+        }
+    }
+
+    fn closed_loop(&self, q: &JointVector, target: &Isometry3<f64>, usable: &[bool; 7]) -> JointVector {
+        let params = IkParams {
+            step: 1.0,
+            damping: self.cfg.closed_loop_damping,
+            adaptive_damping: false,
+            ..IkParams::default()
+        };
+        // Two DLS iterations per cycle: enough to land on the path each step.
+        let q1 = self.kin.ik_step_masked(q, target, &params, usable);
+        self.kin.ik_step_masked(&q1, target, &params, usable)
+    }
+}
+
+impl Controller for IkBaseline {
+    fn name(&self) -> &str {
+        self.mode.name()
+    }
+
+    fn reset(&mut self, start: &[f64; NUM_JOINTS]) {
+        let q0 = JointVector::from_column_slice(&start[..7]);
+        let start_pose = self.kin.forward(&q0);
+        self.trajectory = DrawerTrajectory::new(&self.task, &self.cfg, start_pose).ok();
+        self.detector.reset();
+        self.last = None;
+        if self.mode == IkMode::Planned && self.trajectory.is_some() {
+            self.make_plan(&q0);
+        }
+    }
+
+    fn update(&mut self, input: &ControllerInput, out: &mut [f64; NUM_JOINTS]) {
+        let Some(traj) = &self.trajectory else {
+            out.copy_from_slice(input.position);
+            return;
+        };
+        if self.mode == IkMode::Planned {
+            let k = (input.step as usize).min(self.plan.len().saturating_sub(1));
+            out.copy_from_slice(&self.plan[k]);
+            return;
+        }
+        let (pose, fingers) = traj.sample(input.time_s + self.dt);
+        let mut measured = [0.0; 7];
+        measured.copy_from_slice(&input.position[..7]);
+        let usable = match self.mode {
+            IkMode::FaultAware => {
+                if let Some((offset, then)) = &self.last {
+                    let motion: [f64; 7] = std::array::from_fn(|i| measured[i] - then[i]);
+                    self.detector.update(input.step, offset, &motion);
+                }
+                self.detector.failed().map(|f| !f)
+            }
+            IkMode::FaultAwareOracle => input.oracle_faults.map(|f| f.map(|x| !x)).unwrap_or([true; 7]),
+            _ => [true; 7],
+        };
+        let q = JointVector::from_column_slice(&measured);
+        let q_next = self.closed_loop(&q, &pose, &usable);
+        // Never command a joint farther than it can move in one cycle.
+        for i in 0..7 {
+            let max_step = self.max_velocity[i] * self.dt;
+            out[i] = measured[i] + (q_next[i] - measured[i]).clamp(-max_step, max_step);
+        }
+        out[7] = fingers;
+        out[8] = fingers;
+        let offset: [f64; 7] = std::array::from_fn(|i| out[i] - measured[i]);
+        self.last = Some((offset, measured));
+        // A failed joint is not fought: it is commanded where it is.
+        for i in 0..7 {
+            if !usable[i] {
+                out[i] = measured[i];
+            }
+        }
+    }
+}

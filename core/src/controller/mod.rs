@@ -1,0 +1,65 @@
+//! Controllers: they read the arm's measured joint state and write nine
+//! joint position targets, and never touch the simulated hardware (the
+//! ros2_control line between controllers and hardware). The ROS nodes and
+//! the in-process evaluation run these same types.
+
+mod fault_detector;
+mod ik_baseline;
+mod trajectory;
+
+pub use fault_detector::FaultDetector;
+pub use ik_baseline::{IkBaseline, IkBaselineConfig, IkMode};
+pub use trajectory::{DrawerTrajectory, Phase};
+
+use crate::physics::NUM_JOINTS;
+
+/// What a controller sees each control step.
+#[derive(Clone, Copy, Debug)]
+pub struct ControllerInput<'a> {
+    /// Control step index in the episode.
+    pub step: u32,
+    /// Time since the episode start, s.
+    pub time_s: f64,
+    /// Measured joint positions (7 rad, 2 m).
+    pub position: &'a [f64; NUM_JOINTS],
+    /// Measured joint velocities (rad/s, m/s).
+    pub velocity: &'a [f64; NUM_JOINTS],
+    /// Which arm joints have an active fault, for the `oracle` analysis
+    /// controller only (from `/diagnostics`); `None` for every real controller.
+    pub oracle_faults: Option<&'a [bool; 7]>,
+}
+
+/// A controller of the arm.
+pub trait Controller: Send {
+    /// A short name (`ik`, `ik-closed-loop`, ...).
+    fn name(&self) -> &str;
+    /// Starts a new episode from the measured start configuration.
+    fn reset(&mut self, start: &[f64; NUM_JOINTS]);
+    /// Writes the nine joint position targets for this step into `out`.
+    fn update(&mut self, input: &ControllerInput, out: &mut [f64; NUM_JOINTS]);
+}
+
+/// Runs `controller` for one episode on `env` (reset with `seed` beforehand
+/// by the caller), returning the episode's statistics. The oracle controller
+/// gets the drivers' fault state; every other gets none.
+pub fn run_episode(env: &mut crate::env::DrawerEnv, controller: &mut dyn Controller, oracle: bool) -> crate::task::EpisodeStats {
+    controller.reset(&env.state().position);
+    let mut out = [0.0; NUM_JOINTS];
+    loop {
+        let faults: [bool; 7] = std::array::from_fn(|i| matches!(env.health(i), crate::driver::DriverHealth::Fault(_)));
+        let state = *env.state();
+        let input = ControllerInput {
+            step: env.step_index(),
+            time_s: env.time(),
+            position: &state.position,
+            velocity: &state.velocity,
+            oracle_faults: oracle.then_some(&faults),
+        };
+        controller.update(&input, &mut out);
+        match env.step_targets(&out) {
+            Ok(r) if !r.done => {}
+            _ => break,
+        }
+    }
+    *env.stats()
+}
