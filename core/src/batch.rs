@@ -57,7 +57,12 @@ impl BatchedEnv {
                 Ok(e)
             })
             .collect::<Result<Vec<_>>>()?;
-        let mut b = Self { envs, episode: vec![0; n], seed, finished: Vec::new() };
+        let mut b = Self {
+            envs,
+            episode: vec![0; n],
+            seed,
+            finished: Vec::new(),
+        };
         b.reset_all(seed);
         Ok(b)
     }
@@ -76,7 +81,10 @@ impl BatchedEnv {
     pub fn reset_all(&mut self, seed: u64) {
         self.seed = seed;
         let s = seed;
-        self.envs.par_iter_mut().enumerate().for_each(|(i, e)| e.reset(derive_seed(derive_seed(s, i as u64), 0)));
+        self.envs
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, e)| e.reset(derive_seed(derive_seed(s, i as u64), 0)));
         self.episode.iter_mut().for_each(|k| *k = 0);
         self.finished.clear();
     }
@@ -93,7 +101,11 @@ impl BatchedEnv {
     /// Writes every environment's privileged features into `out` (N × 8).
     pub fn privileged(&self, out: &mut [f32]) -> Result<()> {
         check_len("privileged", out.len(), self.len() * PRIVILEGED_FEATURES)?;
-        for (e, o) in self.envs.iter().zip(out.chunks_exact_mut(PRIVILEGED_FEATURES)) {
+        for (e, o) in self
+            .envs
+            .iter()
+            .zip(out.chunks_exact_mut(PRIVILEGED_FEATURES))
+        {
             o.copy_from_slice(&e.privileged());
         }
         Ok(())
@@ -124,23 +136,28 @@ impl BatchedEnv {
             .zip(out.privileged.par_chunks_exact_mut(PRIVILEGED_FEATURES))
             .zip(out.terms.par_chunks_exact_mut(REWARD_TERMS))
             .enumerate()
-            .map(|(i, ((((((env, episode), a), obs), final_obs), privileged), terms))| {
-                let r = env.step_action(a.try_into().expect("chunk"));
-                write_terms(&r.reward, terms);
-                let obs: &mut [f32; OBS_DIM] = obs.try_into().expect("chunk");
-                env.observe(obs);
-                final_obs.copy_from_slice(obs);
-                let mut ended = Ended { reward: r.reward.total as f32, ..Default::default() };
-                if r.done {
-                    ended.stats = Some(*env.stats());
-                    ended.flags = (r.success, r.timeout && !r.success, r.failed);
-                    *episode += 1;
-                    env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
+            .map(
+                |(i, ((((((env, episode), a), obs), final_obs), privileged), terms))| {
+                    let r = env.step_action(a.try_into().expect("chunk"));
+                    write_terms(&r.reward, terms);
+                    let obs: &mut [f32; OBS_DIM] = obs.try_into().expect("chunk");
                     env.observe(obs);
-                }
-                privileged.copy_from_slice(&env.privileged());
-                ended
-            })
+                    final_obs.copy_from_slice(obs);
+                    let mut ended = Ended {
+                        reward: r.reward.total as f32,
+                        ..Default::default()
+                    };
+                    if r.done {
+                        ended.stats = Some(*env.stats());
+                        ended.flags = (r.success, r.timeout && !r.success, r.failed);
+                        *episode += 1;
+                        env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
+                        env.observe(obs);
+                    }
+                    privileged.copy_from_slice(&env.privileged());
+                    ended
+                },
+            )
             .collect();
         for (i, e) in ended.into_iter().enumerate() {
             out.reward[i] = e.reward;
@@ -179,7 +196,16 @@ struct Ended {
 }
 
 fn write_terms(t: &RewardTerms, out: &mut [f32]) {
-    let v = [t.dist, t.rot, t.handle, t.open, t.bonus, t.grasp, t.overspeed, t.total];
+    let v = [
+        t.dist,
+        t.rot,
+        t.handle,
+        t.open,
+        t.bonus,
+        t.grasp,
+        t.overspeed,
+        t.total,
+    ];
     for (o, x) in out.iter_mut().zip(v) {
         *o = x as f32;
     }
@@ -187,7 +213,11 @@ fn write_terms(t: &RewardTerms, out: &mut [f32]) {
 
 fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
     if got != expected {
-        return Err(CoreError::LengthMismatch { what: what.into(), expected, got });
+        return Err(CoreError::LengthMismatch {
+            what: what.into(),
+            expected,
+            got,
+        });
     }
     Ok(())
 }

@@ -322,13 +322,21 @@ impl TaskConfig {
             return Err(bad("timing.episode_steps", 0.0, "must be ≥ 1"));
         }
         if self.observation.clip.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return Err(bad("observation.clip", self.observation.clip, "must be > 0"));
+            return Err(bad(
+                "observation.clip",
+                self.observation.clip,
+                "must be > 0",
+            ));
         }
         if self.action.clip.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Err(bad("action.clip", self.action.clip, "must be > 0"));
         }
         if self.success.drawer_open_m.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return Err(bad("success.drawer_open_m", self.success.drawer_open_m, "must be > 0"));
+            return Err(bad(
+                "success.drawer_open_m",
+                self.success.drawer_open_m,
+                "must be > 0",
+            ));
         }
         if self.robot.default_pose.iter().any(|v| !v.is_finite()) {
             return Err(bad("robot.default_pose", f64::NAN, "must be finite"));

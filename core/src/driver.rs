@@ -91,12 +91,8 @@ pub trait JointDriver: Send {
     fn limits(&self) -> &JointLimits;
     /// Turns the commanded `target` (rad or m) into the drive for the
     /// control step `ctx`, given the joint's `measured` state at its start.
-    fn actuate(
-        &mut self,
-        target: f64,
-        measured: &JointMeasurement,
-        ctx: &StepContext,
-    ) -> Actuation;
+    fn actuate(&mut self, target: f64, measured: &JointMeasurement, ctx: &StepContext)
+        -> Actuation;
     /// Whether the last [`JointDriver::actuate`] had to clamp the target
     /// into the joint's limits (so the clamp can be reported, never silent).
     fn target_was_clamped(&self) -> bool;
@@ -121,7 +117,12 @@ impl SimulatedDriver {
     /// A driver for joint `name` with its URDF `limits`, drive `gains`, and an
     /// actuator effort limit `max_effort` (N·m or N; the lower of this and the
     /// URDF limit applies).
-    pub fn new(name: impl Into<String>, limits: JointLimits, gains: DriveGains, max_effort: f64) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        limits: JointLimits,
+        gains: DriveGains,
+        max_effort: f64,
+    ) -> Self {
         Self {
             name: name.into(),
             limits,
@@ -151,7 +152,12 @@ impl JointDriver for SimulatedDriver {
         &self.limits
     }
 
-    fn actuate(&mut self, target: f64, _measured: &JointMeasurement, _ctx: &StepContext) -> Actuation {
+    fn actuate(
+        &mut self,
+        target: f64,
+        _measured: &JointMeasurement,
+        _ctx: &StepContext,
+    ) -> Actuation {
         let clamped = target.clamp(self.limits.lower, self.limits.upper);
         self.clamped = clamped != target;
         Actuation::Drive {
@@ -182,8 +188,16 @@ mod tests {
     fn j3() -> SimulatedDriver {
         SimulatedDriver::new(
             "panda_joint3",
-            JointLimits { lower: -2.8973, upper: 2.8973, max_velocity: 2.175, max_effort: 87.0 },
-            DriveGains { stiffness: 80.0, damping: 4.0 },
+            JointLimits {
+                lower: -2.8973,
+                upper: 2.8973,
+                max_velocity: 2.175,
+                max_effort: 87.0,
+            },
+            DriveGains {
+                stiffness: 80.0,
+                damping: 4.0,
+            },
             87.0,
         )
     }
@@ -202,8 +216,16 @@ mod tests {
     fn effort_limit_is_the_lower_of_actuator_and_urdf() {
         let d = SimulatedDriver::new(
             "panda_finger_joint1",
-            JointLimits { lower: 0.0, upper: 0.04, max_velocity: 0.2, max_effort: 100.0 },
-            DriveGains { stiffness: 2000.0, damping: 100.0 },
+            JointLimits {
+                lower: 0.0,
+                upper: 0.04,
+                max_velocity: 0.2,
+                max_effort: 100.0,
+            },
+            DriveGains {
+                stiffness: 2000.0,
+                damping: 100.0,
+            },
             200.0,
         );
         assert_eq!(d.max_effort(), 100.0);

@@ -8,14 +8,19 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::TaskConfig;
-use crate::driver::{Actuation, DriverHealth, DriveGains, JointDriver, JointLimits, JointMeasurement, SimulatedDriver, StepContext};
+use crate::driver::{
+    Actuation, DriveGains, DriverHealth, JointDriver, JointLimits, JointMeasurement,
+    SimulatedDriver, StepContext,
+};
 use crate::error::{CoreError, Result};
 use crate::fault::{
-    derive_seed, privileged_features, FaultRandomization, FaultyDriver, JointFault, Scenario, PRIVILEGED_FEATURES,
+    derive_seed, privileged_features, FaultRandomization, FaultyDriver, JointFault, Scenario,
+    PRIVILEGED_FEATURES,
 };
 use crate::physics::{ContactReport, PandaScene, SceneState, NUM_JOINTS};
 use crate::task::{
-    apply_action, build_observation, compute_reward, EpisodeStats, RewardTerms, TaskFrames, ACTION_DIM, OBS_DIM,
+    apply_action, build_observation, compute_reward, EpisodeStats, RewardTerms, TaskFrames,
+    ACTION_DIM, OBS_DIM,
 };
 
 /// A joint driver of the simulated arm: a healthy drive that faults can wrap.
@@ -79,9 +84,21 @@ impl DrawerEnv {
         let a = &cfg.actuators;
         let drivers: [PandaDriver; NUM_JOINTS] = std::array::from_fn(|i| {
             let (gains, effort) = if i < 7 {
-                (DriveGains { stiffness: a.arm.stiffness, damping: a.arm.damping }, a.arm.effort[i])
+                (
+                    DriveGains {
+                        stiffness: a.arm.stiffness,
+                        damping: a.arm.damping,
+                    },
+                    a.arm.effort[i],
+                )
             } else {
-                (DriveGains { stiffness: a.fingers.stiffness, damping: a.fingers.damping }, a.fingers.effort)
+                (
+                    DriveGains {
+                        stiffness: a.fingers.stiffness,
+                        damping: a.fingers.damping,
+                    },
+                    a.fingers.effort,
+                )
             };
             FaultyDriver::new(SimulatedDriver::new(names[i], limits[i], gains, effort))
         });
@@ -195,10 +212,13 @@ impl DrawerEnv {
     /// The index of a joint by name.
     pub fn joint_index(&self, name: &str) -> Result<usize> {
         let names = self.cfg.joint_names();
-        names.iter().position(|n| *n == name).ok_or_else(|| CoreError::UnknownJoint {
-            name: name.into(),
-            known: names.join(", "),
-        })
+        names
+            .iter()
+            .position(|n| *n == name)
+            .ok_or_else(|| CoreError::UnknownJoint {
+                name: name.into(),
+                known: names.join(", "),
+            })
     }
 
     /// One control step driven by a policy action (9 values in [-1, 1]),
@@ -214,7 +234,11 @@ impl DrawerEnv {
     /// counted in [`StepResult::clamped_targets`].
     pub fn step_targets(&mut self, targets: &[f64; NUM_JOINTS]) -> Result<StepResult> {
         if let Some((index, &value)) = targets.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(CoreError::NonFinite { what: "joint targets".into(), index, value });
+            return Err(CoreError::NonFinite {
+                what: "joint targets".into(),
+                index,
+                value,
+            });
         }
         let mut clamped = 0;
         for ((slot, &t), l) in self.targets.iter_mut().zip(targets).zip(&self.limits) {
@@ -237,7 +261,10 @@ impl DrawerEnv {
 
     fn advance(&mut self, clamped_targets: u32) -> StepResult {
         let dt = self.cfg.timing.control_dt_s();
-        let ctx = StepContext { step: self.step, time: self.step as f64 * dt };
+        let ctx = StepContext {
+            step: self.step,
+            time: self.step as f64 * dt,
+        };
         let mut actuation = [Actuation::Limp; NUM_JOINTS];
         for (i, d) in self.drivers.iter_mut().enumerate() {
             let m = JointMeasurement {
@@ -255,7 +282,13 @@ impl DrawerEnv {
         self.state = self.scene.state();
         self.refresh();
 
-        let reward = compute_reward(&self.state, &self.frames, &self.contacts, self.tcp_speed, &self.cfg);
+        let reward = compute_reward(
+            &self.state,
+            &self.frames,
+            &self.contacts,
+            self.tcp_speed,
+            &self.cfg,
+        );
         let grasping = crate::task::is_grasping(&self.frames, &self.contacts);
         let s = &mut self.stats;
         s.steps = self.step;
@@ -275,7 +308,8 @@ impl DrawerEnv {
             s.success = true;
             s.completion_time_s = Some(self.step as f64 * dt);
         }
-        let failed = self.scene.went_non_finite() || !self.state.position.iter().all(|q| q.is_finite());
+        let failed =
+            self.scene.went_non_finite() || !self.state.position.iter().all(|q| q.is_finite());
         let timeout = self.step >= self.cfg.timing.episode_steps;
         StepResult {
             reward,
@@ -302,7 +336,9 @@ impl DrawerEnv {
     /// The critic-only privileged features: which joint carries this
     /// episode's fault and whether it is active now. Never given to the actor.
     pub fn privileged(&self) -> [f32; PRIVILEGED_FEATURES] {
-        let active = self.faulted_joint.is_some_and(|j| self.drivers[j].is_fault_active());
+        let active = self
+            .faulted_joint
+            .is_some_and(|j| self.drivers[j].is_fault_active());
         privileged_features(self.faulted_joint, active)
     }
 

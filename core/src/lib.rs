@@ -13,6 +13,7 @@ pub mod controller;
 pub mod driver;
 pub mod env;
 pub mod error;
+pub mod eval;
 pub mod fault;
 pub mod kinematics;
 pub mod physics;

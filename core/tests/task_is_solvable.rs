@@ -9,7 +9,12 @@ use ftc_core::env::DrawerEnv;
 
 fn episode(mode: IkMode, seed: u64) -> ftc_core::task::EpisodeStats {
     let mut env = DrawerEnv::shipped().unwrap();
-    let mut c = IkBaseline::new(mode, IkBaselineConfig::shipped().unwrap(), Arc::clone(env.config())).unwrap();
+    let mut c = IkBaseline::new(
+        mode,
+        IkBaselineConfig::shipped().unwrap(),
+        Arc::clone(env.config()),
+    )
+    .unwrap();
     env.reset(seed);
     run_episode(&mut env, &mut c, false)
 }
@@ -19,7 +24,11 @@ fn scripted_closed_loop_ik_opens_the_drawer_by_grasping() {
     for seed in 0..3 {
         let s = episode(IkMode::ClosedLoop, seed);
         assert!(s.success, "seed {seed}: {s:?}");
-        assert!(s.opened_by_grasp(), "seed {seed}: grasped only {:.2} of the travel", s.grasp_travel_fraction());
+        assert!(
+            s.opened_by_grasp(),
+            "seed {seed}: grasped only {:.2} of the travel",
+            s.grasp_travel_fraction()
+        );
         assert!(s.peak_joint_speed_ratio <= 1.0 + 1e-6, "seed {seed}: {s:?}");
     }
 }

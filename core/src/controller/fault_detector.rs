@@ -60,9 +60,13 @@ impl FaultDetector {
             if self.failed[i] {
                 continue;
             }
-            let (c, m) = self.history.iter().fold((0.0, 0.0), |(c, m), h| (c + h[i].0, m + h[i].1));
+            let (c, m) = self
+                .history
+                .iter()
+                .fold((0.0, 0.0), |(c, m), h| (c + h[i].0, m + h[i].1));
             let stalled = c.abs() > self.threshold_rad && m * c.signum() < 0.05 * c.abs();
-            let dragged = (m - c).abs() > 4.0 * self.threshold_rad && m * c.signum() < 0.05 * c.abs();
+            let dragged =
+                (m - c).abs() > 4.0 * self.threshold_rad && m * c.signum() < 0.05 * c.abs();
             if stalled || dragged {
                 self.over[i] += 1;
                 if self.over[i] >= self.window {

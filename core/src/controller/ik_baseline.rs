@@ -49,7 +49,10 @@ pub struct IkBaselineConfig {
 impl IkBaselineConfig {
     /// Loads the settings from a YAML file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io { path: path.into(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io {
+            path: path.into(),
+            source,
+        })?;
         serde_yaml::from_str(&text).map_err(|e| CoreError::yaml(path, &e))
     }
 
@@ -88,14 +91,19 @@ impl IkMode {
 
     /// Parses a CLI/ROS name.
     pub fn from_name(name: &str) -> Result<Self> {
-        [IkMode::Planned, IkMode::ClosedLoop, IkMode::FaultAware, IkMode::FaultAwareOracle]
-            .into_iter()
-            .find(|m| m.name() == name)
-            .ok_or_else(|| CoreError::InvalidValue {
-                field: "IK mode".into(),
-                value: name.into(),
-                reason: "expected ik, ik-closed-loop, ik-fault-aware or ik-fault-aware-oracle".into(),
-            })
+        [
+            IkMode::Planned,
+            IkMode::ClosedLoop,
+            IkMode::FaultAware,
+            IkMode::FaultAwareOracle,
+        ]
+        .into_iter()
+        .find(|m| m.name() == name)
+        .ok_or_else(|| CoreError::InvalidValue {
+            field: "IK mode".into(),
+            value: name.into(),
+            reason: "expected ik, ik-closed-loop, ik-fault-aware or ik-fault-aware-oracle".into(),
+        })
     }
 }
 
@@ -116,7 +124,11 @@ pub struct IkBaseline {
 
 impl IkBaseline {
     /// A controller of `mode` for the task `task`.
-    pub fn new(mode: IkMode, cfg: IkBaselineConfig, task: std::sync::Arc<TaskConfig>) -> Result<Self> {
+    pub fn new(
+        mode: IkMode,
+        cfg: IkBaselineConfig,
+        task: std::sync::Arc<TaskConfig>,
+    ) -> Result<Self> {
         let robot = crate::urdf::load(&task.robot_urdf_path())?;
         let kin = ArmKinematics::from_urdf(&robot, &task.robot.base_link, &task.robot.tcp_link)?;
         let max_velocity = std::array::from_fn(|i| kin.limits()[i].max_velocity);
@@ -180,7 +192,12 @@ impl IkBaseline {
         }
     }
 
-    fn closed_loop(&self, q: &JointVector, target: &Isometry3<f64>, usable: &[bool; 7]) -> JointVector {
+    fn closed_loop(
+        &self,
+        q: &JointVector,
+        target: &Isometry3<f64>,
+        usable: &[bool; 7],
+    ) -> JointVector {
         let params = IkParams {
             step: 1.0,
             damping: self.cfg.closed_loop_damping,
@@ -230,7 +247,10 @@ impl Controller for IkBaseline {
                 }
                 self.detector.failed().map(|f| !f)
             }
-            IkMode::FaultAwareOracle => input.oracle_faults.map(|f| f.map(|x| !x)).unwrap_or([true; 7]),
+            IkMode::FaultAwareOracle => input
+                .oracle_faults
+                .map(|f| f.map(|x| !x))
+                .unwrap_or([true; 7]),
             _ => [true; 7],
         };
         let q = JointVector::from_column_slice(&measured);

@@ -42,11 +42,16 @@ pub trait Controller: Send {
 /// Runs `controller` for one episode on `env` (reset with `seed` beforehand
 /// by the caller), returning the episode's statistics. The oracle controller
 /// gets the drivers' fault state; every other gets none.
-pub fn run_episode(env: &mut crate::env::DrawerEnv, controller: &mut dyn Controller, oracle: bool) -> crate::task::EpisodeStats {
+pub fn run_episode(
+    env: &mut crate::env::DrawerEnv,
+    controller: &mut dyn Controller,
+    oracle: bool,
+) -> crate::task::EpisodeStats {
     controller.reset(&env.state().position);
     let mut out = [0.0; NUM_JOINTS];
     loop {
-        let faults: [bool; 7] = std::array::from_fn(|i| matches!(env.health(i), crate::driver::DriverHealth::Fault(_)));
+        let faults: [bool; 7] =
+            std::array::from_fn(|i| matches!(env.health(i), crate::driver::DriverHealth::Fault(_)));
         let state = *env.state();
         let input = ControllerInput {
             step: env.step_index(),

@@ -48,7 +48,9 @@ impl DrawerTrajectory {
         let z = base.inverse_transform_vector(&(cabinet.rotation * -Vector3::x()));
         let y = base.inverse_transform_vector(&Vector3::z());
         let x = y.cross(&z);
-        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])));
+        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            Matrix3::from_columns(&[x, y, z]),
+        ));
         let grasp = Isometry3::from_parts(Translation3::from(handle.coords), rot);
         let back = |d: f64| Isometry3::from_parts(Translation3::from(handle.coords - z * d), rot);
         let t1 = ik.to_pregrasp_s;
@@ -81,13 +83,24 @@ impl DrawerTrajectory {
     pub fn sample(&self, t: f64) -> (Isometry3<f64>, f64) {
         let s = |a: f64, b: f64| smooth(((t - a) / (b - a)).clamp(0.0, 1.0));
         match self.phase(t) {
-            Phase::ToPregrasp => (self.start.lerp_slerp(&self.pregrasp, s(0.0, self.t[0])), self.finger_open),
-            Phase::Approach => (self.pregrasp.lerp_slerp(&self.grasp, s(self.t[0], self.t[1])), self.finger_open),
+            Phase::ToPregrasp => (
+                self.start.lerp_slerp(&self.pregrasp, s(0.0, self.t[0])),
+                self.finger_open,
+            ),
+            Phase::Approach => (
+                self.pregrasp
+                    .lerp_slerp(&self.grasp, s(self.t[0], self.t[1])),
+                self.finger_open,
+            ),
             Phase::Close => {
-                let f = self.finger_open + (self.finger_closed - self.finger_open) * s(self.t[1], self.t[2]);
+                let f = self.finger_open
+                    + (self.finger_closed - self.finger_open) * s(self.t[1], self.t[2]);
                 (self.grasp, f)
             }
-            Phase::Pull => (self.grasp.lerp_slerp(&self.pulled, s(self.t[2], self.t[3])), self.finger_closed),
+            Phase::Pull => (
+                self.grasp.lerp_slerp(&self.pulled, s(self.t[2], self.t[3])),
+                self.finger_closed,
+            ),
             Phase::Hold => (self.pulled, self.finger_closed),
         }
     }
@@ -118,8 +131,13 @@ pub fn drawer_grasp_world(cfg: &TaskConfig) -> Result<Vector3<f64>> {
         .joints
         .iter()
         .find(|j| j.name == cfg.drawer.joint)
-        .ok_or_else(|| CoreError::Urdf { path: path.clone(), message: format!("no joint {:?}", cfg.drawer.joint) })?;
+        .ok_or_else(|| CoreError::Urdf {
+            path: path.clone(),
+            message: format!("no joint {:?}", cfg.drawer.joint),
+        })?;
     let origin = urdf::pose_to_isometry(&joint.origin);
-    let p = pose(&cfg.scene.cabinet_base) * origin * nalgebra::Point3::from(Vector3::from(cfg.drawer.grasp_offset));
+    let p = pose(&cfg.scene.cabinet_base)
+        * origin
+        * nalgebra::Point3::from(Vector3::from(cfg.drawer.grasp_offset));
     Ok(p.coords)
 }

@@ -52,10 +52,13 @@ pub struct BuiltRobot {
 impl BuiltRobot {
     /// The body and offset of link `name`.
     pub fn link(&self, name: &str, path: &Path) -> Result<LinkBody> {
-        self.links.get(name).copied().ok_or_else(|| CoreError::Urdf {
-            path: path.to_path_buf(),
-            message: format!("no link named {name:?}"),
-        })
+        self.links
+            .get(name)
+            .copied()
+            .ok_or_else(|| CoreError::Urdf {
+                path: path.to_path_buf(),
+                message: format!("no link named {name:?}"),
+            })
     }
 
     /// The built joint named `name`.
@@ -104,7 +107,17 @@ pub fn build_urdf(
     let mut mprops: HashMap<RigidBodyHandle, MassProperties> = HashMap::new();
 
     let root_body = world.insert_body(RigidBodyBuilder::fixed().pose(to_pose(base)));
-    add_link(world, robot, root, root_body, &Isometry3::identity(), opts, &mut built, &mut mprops, path)?;
+    add_link(
+        world,
+        robot,
+        root,
+        root_body,
+        &Isometry3::identity(),
+        opts,
+        &mut built,
+        &mut mprops,
+        path,
+    )?;
 
     // Breadth-first over joints so parents exist before children.
     let mut frontier = vec![root.to_string()];
@@ -116,23 +129,49 @@ pub fn build_urdf(
             match joint.joint_type {
                 urdf_rs::JointType::Fixed => {
                     let offset = parent_lb.offset * origin;
-                    add_link(world, robot, child, parent_lb.body, &offset, opts, &mut built, &mut mprops, path)?;
+                    add_link(
+                        world,
+                        robot,
+                        child,
+                        parent_lb.body,
+                        &offset,
+                        opts,
+                        &mut built,
+                        &mut mprops,
+                        path,
+                    )?;
                 }
                 urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
                     let revolute = joint.joint_type == urdf_rs::JointType::Revolute;
                     // Initial world pose of the child at q = 0, so bodies start consistent.
                     let parent_world = world.bodies[parent_lb.body].position();
-                    let child_world = super::convert::from_pose(parent_world) * parent_lb.offset * origin;
+                    let child_world =
+                        super::convert::from_pose(parent_world) * parent_lb.offset * origin;
                     let body = world.insert_body(
                         RigidBodyBuilder::dynamic()
                             .pose(to_pose(&child_world))
                             .can_sleep(false),
                     );
-                    add_link(world, robot, child, body, &Isometry3::identity(), opts, &mut built, &mut mprops, path)?;
+                    add_link(
+                        world,
+                        robot,
+                        child,
+                        body,
+                        &Isometry3::identity(),
+                        opts,
+                        &mut built,
+                        &mut mprops,
+                        path,
+                    )?;
                     // The joint's free axis is local X; align it with the URDF axis.
                     let axis = axis_to_unit(&joint.axis);
                     let align = UnitQuaternion::rotation_between(&Vector3::x(), &axis)
-                        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
+                        .unwrap_or_else(|| {
+                            UnitQuaternion::from_axis_angle(
+                                &Vector3::z_axis(),
+                                std::f64::consts::PI,
+                            )
+                        });
                     let align = Isometry3::from_parts(Default::default(), align);
                     let frame1 = parent_lb.offset * origin * align;
                     let frame2 = align;
@@ -217,7 +256,13 @@ fn add_link(
             path: path.to_path_buf(),
             message: format!("joint refers to missing link {name:?}"),
         })?;
-    built.links.insert(name.to_string(), LinkBody { body, offset: *offset });
+    built.links.insert(
+        name.to_string(),
+        LinkBody {
+            body,
+            offset: *offset,
+        },
+    );
 
     let inertial = &link.inertial;
     if inertial.mass.value > 0.0 {
@@ -238,8 +283,12 @@ fn add_link(
             Vector::new(m(0, 1), m(1, 1), m(2, 1)),
             Vector::new(m(0, 2), m(1, 2), m(2, 2)),
         );
-        let props = MassProperties::with_inertia_matrix(to_vec(&c), inertial.mass.value as f32, mat);
-        mprops.entry(body).and_modify(|e| *e += props).or_insert(props);
+        let props =
+            MassProperties::with_inertia_matrix(to_vec(&c), inertial.mass.value as f32, mat);
+        mprops
+            .entry(body)
+            .and_modify(|e| *e += props)
+            .or_insert(props);
     }
 
     for collision in &link.collision {
@@ -281,7 +330,11 @@ fn add_link(
             ))
             .build();
         let handle = world.insert_collider(collider, Some(body));
-        built.link_colliders.entry(name.to_string()).or_default().push(handle);
+        built
+            .link_colliders
+            .entry(name.to_string())
+            .or_default()
+            .push(handle);
     }
     Ok(())
 }

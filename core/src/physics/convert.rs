@@ -19,7 +19,9 @@ pub fn from_pose(pose: &Pose) -> Isometry3<f64> {
     let q = pose.rotation;
     Isometry3::from_parts(
         Translation3::new(t.x as f64, t.y as f64, t.z as f64),
-        UnitQuaternion::new_normalize(Quaternion::new(q.w as f64, q.x as f64, q.y as f64, q.z as f64)),
+        UnitQuaternion::new_normalize(Quaternion::new(
+            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+        )),
     )
 }
 

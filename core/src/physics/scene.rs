@@ -88,12 +88,26 @@ pub struct PandaScene {
     non_finite: bool,
 }
 
-fn slot_of(world: &PhysicsWorld, handle: MultibodyJointHandle, revolute: bool, limits: JointLimits) -> JointSlot {
-    let (mb, link_id) = world.multibody_joints.get(handle).expect("joint just inserted");
+fn slot_of(
+    world: &PhysicsWorld,
+    handle: MultibodyJointHandle,
+    revolute: bool,
+    limits: JointLimits,
+) -> JointSlot {
+    let (mb, link_id) = world
+        .multibody_joints
+        .get(handle)
+        .expect("joint just inserted");
     let dof = (0..link_id)
         .map(|id| mb.link(id).map_or(0, |l| l.joint.ndofs()))
         .sum();
-    JointSlot { handle, link_id, dof, revolute, limits }
+    JointSlot {
+        handle,
+        link_id,
+        dof,
+        revolute,
+        limits,
+    }
 }
 
 impl PandaScene {
@@ -104,7 +118,8 @@ impl PandaScene {
         let cabinet_path = cfg.cabinet_urdf_path();
         let robot_urdf = urdf::load(&robot_path)?;
         let cabinet_urdf = urdf::load(&cabinet_path)?;
-        let kinematics = ArmKinematics::from_urdf(&robot_urdf, &cfg.robot.base_link, &cfg.robot.tcp_link)?;
+        let kinematics =
+            ArmKinematics::from_urdf(&robot_urdf, &cfg.robot.base_link, &cfg.robot.tcp_link)?;
 
         let mut world = PhysicsWorld::new();
         let s = &cfg.scene;
@@ -118,21 +133,37 @@ impl PandaScene {
 
         let base = pose(&s.robot_base);
         let arm_opts = BuildOptions {
-            class: CollisionClass { memberships: ARM_GROUP, filter: CABINET_GROUP | DRAWER_GROUP },
+            class: CollisionClass {
+                memberships: ARM_GROUP,
+                filter: CABINET_GROUP | DRAWER_GROUP,
+            },
             friction: s.friction as f32,
             restitution: s.restitution as f32,
         };
         let arm = build_urdf(&mut world, &robot_urdf, &base, &arm_opts, &robot_path)?;
         let cabinet_opts = BuildOptions {
-            class: CollisionClass { memberships: CABINET_GROUP, filter: ARM_GROUP },
+            class: CollisionClass {
+                memberships: CABINET_GROUP,
+                filter: ARM_GROUP,
+            },
             ..arm_opts
         };
-        let cabinet = build_urdf(&mut world, &cabinet_urdf, &pose(&s.cabinet_base), &cabinet_opts, &cabinet_path)?;
+        let cabinet = build_urdf(
+            &mut world,
+            &cabinet_urdf,
+            &pose(&s.cabinet_base),
+            &cabinet_opts,
+            &cabinet_path,
+        )?;
         // The drawer's own colliders: a separate group, so they never touch the carcass.
         let drawer_lb = cabinet.link(&cfg.drawer.link, &cabinet_path)?;
         for (_, c) in world.colliders.iter_mut() {
             if c.parent() == Some(drawer_lb.body) {
-                c.set_collision_groups(InteractionGroups::new(DRAWER_GROUP, ARM_GROUP, InteractionTestMode::And));
+                c.set_collision_groups(InteractionGroups::new(
+                    DRAWER_GROUP,
+                    ARM_GROUP,
+                    InteractionTestMode::And,
+                ));
             }
         }
 
@@ -147,7 +178,11 @@ impl PandaScene {
         let mut joints = Vec::with_capacity(NUM_JOINTS);
         for (i, name) in names.iter().enumerate() {
             let j = arm.joint(name, &robot_path)?;
-            let effort_cfg = if i < 7 { cfg.actuators.arm.effort[i] } else { cfg.actuators.fingers.effort };
+            let effort_cfg = if i < 7 {
+                cfg.actuators.arm.effort[i]
+            } else {
+                cfg.actuators.fingers.effort
+            };
             let limits = JointLimits {
                 lower: j.limit.lower,
                 upper: j.limit.upper,
@@ -174,19 +209,29 @@ impl PandaScene {
 
         // Drive armature, no artificial joint damping on the arm (the PD damps it).
         {
-            let (mb, _) = world.multibody_joints.get_mut(joints[0].handle).expect("arm");
+            let (mb, _) = world
+                .multibody_joints
+                .get_mut(joints[0].handle)
+                .expect("arm");
             for (i, slot) in joints.iter().enumerate() {
-                mb.armature_mut()[slot.dof] =
-                    if i < 7 { cfg.actuators.arm_armature } else { cfg.actuators.finger_armature } as f32;
+                mb.armature_mut()[slot.dof] = if i < 7 {
+                    cfg.actuators.arm_armature
+                } else {
+                    cfg.actuators.finger_armature
+                } as f32;
                 mb.damping_mut()[slot.dof] = 0.0;
             }
         }
         {
-            let (mb, link_id) = world.multibody_joints.get_mut(drawer.handle).expect("drawer");
+            let (mb, link_id) = world
+                .multibody_joints
+                .get_mut(drawer.handle)
+                .expect("drawer");
             mb.damping_mut()[drawer.dof] = (runner_damping + cfg.drawer.closing_damping) as f32;
             mb.frictions_mut()[drawer.dof] = runner_friction as f32;
             if let Some(link) = mb.link_mut(link_id) {
-                link.joint.set_spring(0, cfg.drawer.closing_stiffness as f32, 0.0);
+                link.joint
+                    .set_spring(0, cfg.drawer.closing_stiffness as f32, 0.0);
             }
         }
         for slot in joints.iter().chain(std::iter::once(&drawer)) {
@@ -196,10 +241,13 @@ impl PandaScene {
         }
 
         let colliders = |lb: &super::builder::BuiltRobot, name: &str, path: &std::path::Path| {
-            lb.link_colliders.get(name).cloned().ok_or_else(|| CoreError::Urdf {
-                path: path.to_path_buf(),
-                message: format!("link {name:?} has no collision geometry"),
-            })
+            lb.link_colliders
+                .get(name)
+                .cloned()
+                .ok_or_else(|| CoreError::Urdf {
+                    path: path.to_path_buf(),
+                    message: format!("link {name:?} has no collision geometry"),
+                })
         };
         let r = &cfg.robot;
         let gravity_base = base.rotation.inverse() * Vector3::from(s.gravity);
@@ -241,9 +289,17 @@ impl PandaScene {
     /// Teleports the arm to `q` (7 rad + 2 m) and the drawer to `drawer` (m),
     /// all at rest. In place: no world rebuild.
     pub fn reset(&mut self, q: &[f64; NUM_JOINTS], drawer: f64) {
-        let targets = q.iter().copied().zip(self.joints.iter()).chain(std::iter::once((drawer, &self.drawer)));
+        let targets = q
+            .iter()
+            .copied()
+            .zip(self.joints.iter())
+            .chain(std::iter::once((drawer, &self.drawer)));
         for (value, slot) in targets {
-            let (mb, link_id) = self.world.multibody_joints.get_mut(slot.handle).expect("joint");
+            let (mb, link_id) = self
+                .world
+                .multibody_joints
+                .get_mut(slot.handle)
+                .expect("joint");
             let value = value.clamp(slot.limits.lower, slot.limits.upper);
             if let Some(link) = mb.link_mut(link_id) {
                 // Displacements are added in f32: a second pass makes the
@@ -257,7 +313,11 @@ impl PandaScene {
             }
         }
         for handle in [self.joints[0].handle, self.drawer.handle] {
-            let (mb, _) = self.world.multibody_joints.get_mut(handle).expect("multibody");
+            let (mb, _) = self
+                .world
+                .multibody_joints
+                .get_mut(handle)
+                .expect("multibody");
             mb.generalized_velocity_mut().fill(0.0);
             mb.forward_kinematics(&self.world.bodies, false);
             mb.update_rigid_bodies(&mut self.world.bodies, false);
@@ -277,25 +337,44 @@ impl PandaScene {
         let state = self.state();
         let mut q_arm = SVector::<f64, 7>::zeros();
         q_arm.copy_from_slice(&state.position[..7]);
-        let tau_g = self.kinematics.gravity_compensation(&q_arm, &self.gravity_base);
+        let tau_g = self
+            .kinematics
+            .gravity_compensation(&q_arm, &self.gravity_base);
 
-        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0].handle).expect("arm");
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get_mut(self.joints[0].handle)
+            .expect("arm");
         for (i, (slot, act)) in self.joints.iter().zip(actuation).enumerate() {
             let (q, v) = (state.position[i], state.velocity[i]);
             let g = if i < 7 { tau_g[i] } else { 0.0 };
             let (target, k, d, max, effort) = match *act {
-                Actuation::Drive { target, gains, max_effort, gravity_compensation } => {
+                Actuation::Drive {
+                    target,
+                    gains,
+                    max_effort,
+                    gravity_compensation,
+                } => {
                     let ff = if gravity_compensation { g } else { 0.0 };
                     let k = gains.stiffness;
                     // A force-based PD drive adds the feed-forward torque as a target offset.
                     let t = if k > 0.0 { target + ff / k } else { target };
-                    let effort = (k * (target - q) - gains.damping * v + ff).clamp(-max_effort, max_effort);
+                    let effort =
+                        (k * (target - q) - gains.damping * v + ff).clamp(-max_effort, max_effort);
                     (t, k, gains.damping, max_effort, effort)
                 }
                 Actuation::Brake { position } => {
                     let max = self.brake_effort_factor * slot.limits.max_effort;
-                    let effort = (self.brake_stiffness * (position - q) - self.brake_damping * v).clamp(-max, max);
-                    (position, self.brake_stiffness, self.brake_damping, max, effort)
+                    let effort = (self.brake_stiffness * (position - q) - self.brake_damping * v)
+                        .clamp(-max, max);
+                    (
+                        position,
+                        self.brake_stiffness,
+                        self.brake_damping,
+                        max,
+                        effort,
+                    )
                 }
                 Actuation::Limp => (q, 0.0, 0.0, 0.0, 0.0),
             };
@@ -312,7 +391,11 @@ impl PandaScene {
         self.world.step();
 
         // Speed limits, every substep.
-        let (mb, _) = self.world.multibody_joints.get_mut(self.joints[0].handle).expect("arm");
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get_mut(self.joints[0].handle)
+            .expect("arm");
         let mut capped = false;
         {
             let mut v = mb.generalized_velocity_mut();
@@ -336,7 +419,10 @@ impl PandaScene {
 
     /// Joint positions, velocities and efforts, and the drawer's state.
     pub fn state(&self) -> SceneState {
-        let mut s = SceneState { effort: self.effort, ..Default::default() };
+        let mut s = SceneState {
+            effort: self.effort,
+            ..Default::default()
+        };
         for (i, slot) in self.joints.iter().enumerate() {
             let (q, v) = self.read(slot);
             s.position[i] = q;
@@ -372,7 +458,10 @@ impl PandaScene {
 
     /// World poses of the left and right finger links.
     pub fn finger_poses(&self) -> (Isometry3<f64>, Isometry3<f64>) {
-        (self.link_pose(&self.left_finger), self.link_pose(&self.right_finger))
+        (
+            self.link_pose(&self.left_finger),
+            self.link_pose(&self.right_finger),
+        )
     }
 
     /// World pose of the drawer link.

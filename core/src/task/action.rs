@@ -26,7 +26,11 @@ pub fn apply_action(
             non_finite += 1;
             x = 0.0;
         }
-        let speed = if i < 7 { a.arm_speed_scale } else { a.finger_speed_scale };
+        let speed = if i < 7 {
+            a.arm_speed_scale
+        } else {
+            a.finger_speed_scale
+        };
         let t = targets[i] + speed * dt * x.clamp(-a.clip, a.clip) * a.action_scale;
         targets[i] = t.clamp(limits[i].lower, limits[i].upper);
     }

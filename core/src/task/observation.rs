@@ -36,7 +36,9 @@ impl TaskFrames {
         let mid = (l.translation.vector + r.translation.vector) * 0.5;
         let robot_grasp = mid + hand.rotation * Vector3::from(cfg.robot.grasp_offset_in_hand);
         let drawer = scene.drawer_pose();
-        let drawer_grasp = drawer.transform_point(&Vector3::from(cfg.drawer.grasp_offset).into()).coords;
+        let drawer_grasp = drawer
+            .transform_point(&Vector3::from(cfg.drawer.grasp_offset).into())
+            .coords;
         Self {
             robot_grasp,
             drawer_grasp,

@@ -59,7 +59,9 @@ pub fn compute_reward(
     let dot2 = gripper_up.dot(&drawer_up);
     let rot = 0.5 * (dot1.signum() * dot1 * dot1 + dot2.signum() * dot2 * dot2);
 
-    let handle = if frames.left_finger.z > frames.drawer_grasp.z && frames.drawer_grasp.z > frames.right_finger.z {
+    let handle = if frames.left_finger.z > frames.drawer_grasp.z
+        && frames.drawer_grasp.z > frames.right_finger.z
+    {
         0.5
     } else {
         0.0
@@ -76,9 +78,22 @@ pub fn compute_reward(
 
     let (mut grasp, mut overspeed) = (0.0, 0.0);
     if r.variant == RewardVariant::Grasp {
-        grasp = if is_grasping(frames, contacts) { 1.0 } else { 0.0 };
+        grasp = if is_grasping(frames, contacts) {
+            1.0
+        } else {
+            0.0
+        };
         overspeed = (tcp_speed - r.ee_speed_comfort_mps).max(0.0);
         total += r.grasp_weight * grasp - r.ee_speed_penalty * overspeed;
     }
-    RewardTerms { dist, rot, handle, open, bonus, grasp, overspeed, total }
+    RewardTerms {
+        dist,
+        rot,
+        handle,
+        open,
+        bonus,
+        grasp,
+        overspeed,
+        total,
+    }
 }

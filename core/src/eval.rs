@@ -1,0 +1,261 @@
+//! In-process evaluation: a controller over fault scenarios, N seeded
+//! episodes each, in parallel over the cores; the paper's table with 95 %
+//! Wilson intervals, as Markdown, CSV and JSON.
+
+use std::sync::Arc;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::config::TaskConfig;
+use crate::controller::{run_episode, Controller};
+use crate::env::{DrawerEnv, FaultPlan};
+use crate::error::Result;
+use crate::fault::{derive_seed, Scenario};
+use crate::task::EpisodeStats;
+
+/// The outcome of one evaluated episode.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EpisodeOutcome {
+    /// The episode's reset seed.
+    pub seed: u64,
+    /// Drawer opened past the threshold.
+    pub success: bool,
+    /// Time of the first successful step, s.
+    pub completion_s: Option<f64>,
+    /// Fraction of the drawer's travel with both fingers around the handle.
+    pub grasp_travel_fraction: f64,
+    /// Peak tool-centre-point speed, m/s.
+    pub peak_ee_speed: f64,
+    /// Peak joint speed over its limit.
+    pub peak_joint_speed_ratio: f64,
+}
+
+impl EpisodeOutcome {
+    fn from_stats(seed: u64, s: &EpisodeStats) -> Self {
+        Self {
+            seed,
+            success: s.success,
+            completion_s: s.completion_time_s,
+            grasp_travel_fraction: s.grasp_travel_fraction(),
+            peak_ee_speed: s.peak_ee_speed_mps,
+            peak_joint_speed_ratio: s.peak_joint_speed_ratio,
+        }
+    }
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScenarioResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// The faulted joints, comma-separated (empty for none).
+    pub faulted_joint: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Successful episodes.
+    pub successes: usize,
+    /// successes / episodes.
+    pub success_rate: f64,
+    /// Lower end of the 95 % Wilson interval.
+    pub ci95_low: f64,
+    /// Upper end of the 95 % Wilson interval.
+    pub ci95_high: f64,
+    /// Mean completion time of the successful episodes, s (NaN if none).
+    pub mean_completion_s: f64,
+    /// Standard deviation of the completion time, s.
+    pub std_completion_s: f64,
+    /// Fraction of successes opened by a true grasp (≥ 90 % of the travel grasped).
+    pub grasp_fraction: f64,
+    /// Highest tool-centre-point speed over all episodes, m/s.
+    pub peak_ee_speed: f64,
+    /// Highest joint speed over its limit, over all episodes.
+    pub peak_joint_speed_ratio: f64,
+    /// Every episode.
+    pub outcomes: Vec<EpisodeOutcome>,
+}
+
+/// The 95 % Wilson score interval of `k` successes in `n` trials.
+pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let z = 1.959_963_984_540_054_f64;
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Runs `episodes` episodes of each scenario with a fresh controller from
+/// `make` per worker. Episode `i` of every scenario is reset with
+/// `derive_seed(seed, i)`, so scenarios are paired by start pose.
+pub fn evaluate(
+    cfg: &Arc<TaskConfig>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    oracle: bool,
+    scenarios: &[Scenario],
+    episodes: usize,
+    seed: u64,
+) -> Result<Vec<ScenarioResult>> {
+    let mut rows = Vec::new();
+    for scenario in scenarios {
+        let outcomes: Vec<EpisodeOutcome> = (0..episodes)
+            .into_par_iter()
+            .map_init(
+                || -> Result<(DrawerEnv, Box<dyn Controller>)> {
+                    let mut env = DrawerEnv::new(Arc::clone(cfg))?;
+                    env.set_fault_plan(FaultPlan::Scenario(scenario.clone()));
+                    Ok((env, make()?))
+                },
+                |state, i| -> Result<EpisodeOutcome> {
+                    let (env, controller) =
+                        state.as_mut().map_err(|e| crate::CoreError::InvalidValue {
+                            field: "evaluation worker".into(),
+                            value: String::new(),
+                            reason: e.to_string(),
+                        })?;
+                    let s = derive_seed(seed, i as u64);
+                    env.reset(s);
+                    let stats = run_episode(env, controller.as_mut(), oracle);
+                    Ok(EpisodeOutcome::from_stats(s, &stats))
+                },
+            )
+            .collect::<Result<_>>()?;
+        rows.push(summarise(scenario, outcomes));
+    }
+    Ok(rows)
+}
+
+fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResult {
+    let n = outcomes.len();
+    let wins: Vec<&EpisodeOutcome> = outcomes.iter().filter(|o| o.success).collect();
+    let k = wins.len();
+    let times: Vec<f64> = wins.iter().filter_map(|o| o.completion_s).collect();
+    let mean = if times.is_empty() {
+        f64::NAN
+    } else {
+        times.iter().sum::<f64>() / times.len() as f64
+    };
+    let var = if times.len() < 2 {
+        0.0
+    } else {
+        times.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (times.len() - 1) as f64
+    };
+    let grasped = wins
+        .iter()
+        .filter(|o| o.grasp_travel_fraction >= 0.9)
+        .count();
+    let (lo, hi) = wilson_interval(k, n);
+    ScenarioResult {
+        scenario: scenario.name.clone(),
+        faulted_joint: scenario
+            .faults
+            .iter()
+            .map(|f| f.joint.as_str())
+            .collect::<Vec<_>>()
+            .join(","),
+        episodes: n,
+        successes: k,
+        success_rate: if n == 0 { 0.0 } else { k as f64 / n as f64 },
+        ci95_low: lo,
+        ci95_high: hi,
+        mean_completion_s: mean,
+        std_completion_s: var.sqrt(),
+        grasp_fraction: if k == 0 {
+            f64::NAN
+        } else {
+            grasped as f64 / k as f64
+        },
+        peak_ee_speed: outcomes.iter().map(|o| o.peak_ee_speed).fold(0.0, f64::max),
+        peak_joint_speed_ratio: outcomes
+            .iter()
+            .map(|o| o.peak_joint_speed_ratio)
+            .fold(0.0, f64::max),
+        outcomes,
+    }
+}
+
+/// The paper's success rates (%) and completion times (s), in table order.
+pub const PAPER_TABLE: [(&str, f64, f64); 5] = [
+    ("no_fault", 98.0, 3.54),
+    ("permanent", 96.0, 4.62),
+    ("intermittent", 96.0, 3.77),
+    ("works_first_half", 96.0, 4.11),
+    ("works_second_half", 82.0, 8.02),
+];
+
+/// The table as Markdown, with the paper's numbers beside ours where the scenario is one of the paper's.
+pub fn to_markdown(controller: &str, rows: &[ScenarioResult]) -> String {
+    let mut s = format!(
+        "| scenario ({controller}) | success % [95 % CI] | completion s (± sd) | grasped % | peak EE m/s | peak joint speed / limit | paper success % | paper time s |\n|---|---|---|---|---|---|---|---|\n"
+    );
+    for r in rows {
+        let paper = PAPER_TABLE.iter().find(|p| p.0 == r.scenario);
+        s += &format!(
+            "| {} | {:.1} [{:.1}, {:.1}] | {} | {} | {:.2} | {:.2} | {} | {} |\n",
+            r.scenario,
+            100.0 * r.success_rate,
+            100.0 * r.ci95_low,
+            100.0 * r.ci95_high,
+            if r.mean_completion_s.is_nan() {
+                "–".into()
+            } else {
+                format!("{:.2} ± {:.2}", r.mean_completion_s, r.std_completion_s)
+            },
+            if r.grasp_fraction.is_nan() {
+                "–".into()
+            } else {
+                format!("{:.0}", 100.0 * r.grasp_fraction)
+            },
+            r.peak_ee_speed,
+            r.peak_joint_speed_ratio,
+            paper.map_or("–".into(), |p| format!("{:.0}", p.1)),
+            paper.map_or("–".into(), |p| format!("{:.2}", p.2)),
+        );
+    }
+    s
+}
+
+/// The table as CSV (one line per scenario).
+pub fn to_csv(controller: &str, rows: &[ScenarioResult]) -> String {
+    let mut s = String::from("controller,scenario,faulted_joint,episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio\n");
+    for r in rows {
+        s += &format!(
+            "{controller},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.scenario,
+            r.faulted_joint,
+            r.episodes,
+            r.successes,
+            r.success_rate,
+            r.ci95_low,
+            r.ci95_high,
+            r.mean_completion_s,
+            r.std_completion_s,
+            r.grasp_fraction,
+            r.peak_ee_speed,
+            r.peak_joint_speed_ratio
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval_matches_known_values() {
+        // 98 of 100: [0.9300, 0.9945] (standard tables).
+        let (lo, hi) = wilson_interval(98, 100);
+        assert!(
+            (lo - 0.9300).abs() < 1e-3 && (hi - 0.9945).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        let (lo, hi) = wilson_interval(0, 10);
+        assert_eq!(lo, 0.0);
+        assert!((hi - 0.2775).abs() < 1e-3);
+    }
+}
