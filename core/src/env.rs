@@ -19,7 +19,7 @@ use crate::fault::{
 };
 use crate::physics::{ContactReport, PandaScene, SceneState, NUM_JOINTS};
 use crate::task::{
-    apply_action, build_observation, compute_reward, EpisodeStats, RewardTerms, TaskFrames,
+    apply_action, compute_reward, EpisodeStats, ObservationModel, RewardTerms, TaskFrames,
     ACTION_DIM, OBS_DIM,
 };
 
@@ -61,6 +61,7 @@ pub struct StepResult {
 pub struct DrawerEnv {
     cfg: Arc<TaskConfig>,
     scene: PandaScene,
+    observer: ObservationModel,
     drivers: [PandaDriver; NUM_JOINTS],
     limits: [JointLimits; NUM_JOINTS],
     targets: [f64; NUM_JOINTS],
@@ -102,9 +103,11 @@ impl DrawerEnv {
             };
             FaultyDriver::new(SimulatedDriver::new(names[i], limits[i], gains, effort))
         });
+        let observer = ObservationModel::new(&cfg)?;
         let state = scene.state();
-        let frames = TaskFrames::from_scene(&scene, &cfg);
+        let frames = observer.frames(&state);
         let mut env = Self {
+            observer,
             targets: state.position,
             cfg,
             scene,
@@ -323,14 +326,14 @@ impl DrawerEnv {
     }
 
     fn refresh(&mut self) {
-        self.frames = TaskFrames::from_scene(&self.scene, &self.cfg);
+        self.frames = self.observer.frames(&self.state);
         self.contacts = self.scene.contacts();
         self.tcp_speed = self.scene.tcp_velocity().norm();
     }
 
     /// Writes the 23-value observation of the current state into `out`.
     pub fn observe(&self, out: &mut [f32; OBS_DIM]) {
-        build_observation(&self.state, &self.frames, &self.limits, &self.cfg, out);
+        self.observer.observe(&self.state, out);
     }
 
     /// The critic-only privileged features: which joint carries this
@@ -379,6 +382,11 @@ impl DrawerEnv {
     /// The drivers (for diagnostics).
     pub fn drivers(&self) -> &[PandaDriver; NUM_JOINTS] {
         &self.drivers
+    }
+
+    /// The observation model (frames and observation from joint measurements).
+    pub fn observer(&self) -> &ObservationModel {
+        &self.observer
     }
 
     /// The scene (poses, contacts, kinematics).

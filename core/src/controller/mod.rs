@@ -24,6 +24,10 @@ pub struct ControllerInput<'a> {
     pub position: &'a [f64; NUM_JOINTS],
     /// Measured joint velocities (rad/s, m/s).
     pub velocity: &'a [f64; NUM_JOINTS],
+    /// Measured drawer opening, m.
+    pub drawer_position: f64,
+    /// Measured drawer speed, m/s.
+    pub drawer_velocity: f64,
     /// Which arm joints have an active fault, for the `oracle` analysis
     /// controller only (from `/diagnostics`); `None` for every real controller.
     pub oracle_faults: Option<&'a [bool; 7]>,
@@ -58,6 +62,8 @@ pub fn run_episode(
             time_s: env.time(),
             position: &state.position,
             velocity: &state.velocity,
+            drawer_position: state.drawer_position,
+            drawer_velocity: state.drawer_velocity,
             oracle_faults: oracle.then_some(&faults),
         };
         controller.update(&input, &mut out);

@@ -5,10 +5,12 @@
 
 mod action;
 mod observation;
+mod observation_model;
 mod reward;
 mod stats;
 
 pub use action::{apply_action, ACTION_DIM};
 pub use observation::{build_observation, TaskFrames, OBS_DIM};
+pub use observation_model::ObservationModel;
 pub use reward::{compute_reward, is_grasping, RewardTerms};
 pub use stats::EpisodeStats;

@@ -4,7 +4,7 @@ use nalgebra::{Isometry3, Vector3};
 
 use crate::config::TaskConfig;
 use crate::driver::JointLimits;
-use crate::physics::{PandaScene, SceneState, NUM_JOINTS};
+use crate::physics::{SceneState, NUM_JOINTS};
 
 /// Length of the observation: 9 scaled joint positions, 9 scaled joint
 /// velocities, the 3-D vector from the robot grasp point to the drawer grasp
@@ -26,28 +26,6 @@ pub struct TaskFrames {
     pub left_finger: Vector3<f64>,
     /// Right finger link position, m.
     pub right_finger: Vector3<f64>,
-}
-
-impl TaskFrames {
-    /// Reads the frames off the scene.
-    pub fn from_scene(scene: &PandaScene, cfg: &TaskConfig) -> Self {
-        let hand = scene.hand_pose();
-        let (l, r) = scene.finger_poses();
-        let mid = (l.translation.vector + r.translation.vector) * 0.5;
-        let robot_grasp = mid + hand.rotation * Vector3::from(cfg.robot.grasp_offset_in_hand);
-        let drawer = scene.drawer_pose();
-        let drawer_grasp = drawer
-            .transform_point(&Vector3::from(cfg.drawer.grasp_offset).into())
-            .coords;
-        Self {
-            robot_grasp,
-            drawer_grasp,
-            hand,
-            drawer,
-            left_finger: l.translation.vector,
-            right_finger: r.translation.vector,
-        }
-    }
 }
 
 /// Writes the observation of `state` and `frames` into `out` (values clamped to ±clip).
