@@ -20,7 +20,8 @@ fn kinematic_frames_match_the_simulated_bodies() {
         let d_rot = f.hand.rotation.angle_to(&hand.rotation);
         let d_l = (f.left_finger - l.translation.vector).norm();
         let d_r = (f.right_finger - r.translation.vector).norm();
-        let d_drawer = (f.drawer.translation.vector - env.scene().drawer_pose().translation.vector).norm();
+        let d_drawer =
+            (f.drawer.translation.vector - env.scene().drawer_pose().translation.vector).norm();
         assert!(d_hand < 1e-4 && d_rot < 1e-4 && d_l < 1e-4 && d_r < 1e-4 && d_drawer < 1e-4,
             "step {step}: hand {d_hand} m / {d_rot} rad, fingers {d_l} {d_r} m, drawer {d_drawer} m");
     }

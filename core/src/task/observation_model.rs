@@ -49,13 +49,24 @@ fn pose(p: &PoseConfig) -> Isometry3<f64> {
     )
 }
 
-fn slide(robot: &urdf_rs::Robot, name: &str, path: &std::path::Path) -> Result<(Slide, urdf_rs::JointLimit)> {
-    let j = robot.joints.iter().find(|j| j.name == name).ok_or_else(|| CoreError::Urdf {
-        path: path.to_path_buf(),
-        message: format!("no joint {name:?}"),
-    })?;
+fn slide(
+    robot: &urdf_rs::Robot,
+    name: &str,
+    path: &std::path::Path,
+) -> Result<(Slide, urdf_rs::JointLimit)> {
+    let j = robot
+        .joints
+        .iter()
+        .find(|j| j.name == name)
+        .ok_or_else(|| CoreError::Urdf {
+            path: path.to_path_buf(),
+            message: format!("no joint {name:?}"),
+        })?;
     Ok((
-        Slide { origin: urdf::pose_to_isometry(&j.origin), axis: urdf::axis_to_unit(&j.axis) },
+        Slide {
+            origin: urdf::pose_to_isometry(&j.origin),
+            axis: urdf::axis_to_unit(&j.axis),
+        },
         j.limit.clone(),
     ))
 }
@@ -74,10 +85,20 @@ impl ObservationModel {
         let (mut drawer, _) = slide(&cabinet, &cfg.drawer.joint, &cabinet_path)?;
         // The drawer joint hangs off the cabinet's root link, placed in the world.
         drawer.origin = pose(&cfg.scene.cabinet_base) * drawer.origin;
-        let mut limits = [JointLimits { lower: 0.0, upper: 0.0, max_velocity: 0.0, max_effort: 0.0 }; NUM_JOINTS];
+        let mut limits = [JointLimits {
+            lower: 0.0,
+            upper: 0.0,
+            max_velocity: 0.0,
+            max_effort: 0.0,
+        }; NUM_JOINTS];
         limits[..7].copy_from_slice(kin.limits());
         for (i, l) in [(7, left_lim), (8, right_lim)] {
-            limits[i] = JointLimits { lower: l.lower, upper: l.upper, max_velocity: l.velocity, max_effort: l.effort };
+            limits[i] = JointLimits {
+                lower: l.lower,
+                upper: l.upper,
+                max_velocity: l.velocity,
+                max_effort: l.effort,
+            };
         }
         Ok(Self {
             hand,
@@ -107,7 +128,9 @@ impl ObservationModel {
         let drawer = self.drawer.at(state.drawer_position);
         TaskFrames {
             robot_grasp: mid + hand.rotation * self.grasp_offset_in_hand,
-            drawer_grasp: drawer.transform_point(&self.drawer_grasp_offset.into()).coords,
+            drawer_grasp: drawer
+                .transform_point(&self.drawer_grasp_offset.into())
+                .coords,
             hand,
             drawer,
             left_finger: left.translation.vector,
