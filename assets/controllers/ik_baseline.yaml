@@ -23,4 +23,4 @@ closed_loop_damping: 0.05
 # `threshold_rad` from its command for `window_steps` control steps is
 # declared failed and its Jacobian column removed.
 detect_threshold_rad: 0.15
-detect_window_steps: 12
+detect_window_steps: 15

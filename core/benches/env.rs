@@ -106,8 +106,6 @@ struct Episode {
     drawer: Vec<f64>,
     grasping: Vec<bool>,
     success: bool,
-    /// CPU time spent in the controller's `update`, s.
-    controller_s: f64,
 }
 
 fn ik_controller(cfg: &Arc<TaskConfig>) -> IkBaseline {
@@ -115,43 +113,69 @@ fn ik_controller(cfg: &Arc<TaskConfig>) -> IkBaseline {
     IkBaseline::new(IkMode::ClosedLoop, ik, Arc::clone(cfg)).expect("IK baseline")
 }
 
-/// Runs the controller for one episode on `env` from seed [`SEED`] (as
-/// `controller::run_episode` does), recording what it commanded.
+/// A controller that records what the one it wraps commands, and the CPU
+/// time that one spends.
+struct Recorder<'a> {
+    inner: &'a mut IkBaseline,
+    targets: Vec<[f64; NUM_JOINTS]>,
+    cpu_s: f64,
+}
+
+impl Controller for Recorder<'_> {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn reset(&mut self, start: &[f64; NUM_JOINTS]) {
+        self.inner.reset(start);
+    }
+
+    fn update(&mut self, input: &ControllerInput, out: &mut [f64; NUM_JOINTS]) {
+        let t0 = cpu::thread();
+        self.inner.update(input, out);
+        self.cpu_s += cpu::thread() - t0;
+        self.targets.push(*out);
+    }
+}
+
+/// Runs the controller for one episode on `env` from seed [`SEED`]
+/// (`controller::run_episode`), recording what it commanded, then replays
+/// that once for the drawer opening and grasp flag of each step.
 fn record_episode(env: &mut DrawerEnv, c: &mut IkBaseline) -> Episode {
     env.reset(SEED);
     let start = env.state().position;
-    c.reset(&start);
+    let mut rec = Recorder {
+        inner: c,
+        targets: Vec::new(),
+        cpu_s: 0.0,
+    };
+    let stats = ftc_core::controller::run_episode(env, &mut rec, false);
     let mut ep = Episode {
         start,
-        targets: Vec::new(),
+        targets: rec.targets,
         drawer: Vec::new(),
         grasping: Vec::new(),
-        success: false,
-        controller_s: 0.0,
+        success: stats.success,
     };
-    let mut out = [0.0; NUM_JOINTS];
-    loop {
-        let state = *env.state();
-        let input = ControllerInput {
-            step: env.step_index(),
-            time_s: env.time(),
-            position: &state.position,
-            velocity: &state.velocity,
-            oracle_faults: None,
-        };
-        let t0 = cpu::thread();
-        c.update(&input, &mut out);
-        ep.controller_s += cpu::thread() - t0;
-        let r = env.step_targets(&out).expect("finite targets");
-        ep.targets.push(out);
+    env.reset(SEED);
+    for t in &ep.targets {
+        let r = env.step_targets(t).expect("finite targets");
         ep.drawer.push(env.state().drawer_position);
         ep.grasping.push(r.grasping);
-        if r.done {
-            ep.success = r.success;
-            break;
-        }
     }
     ep
+}
+
+/// Runs the controller live for one episode from seed [`SEED`]: (steps, controller CPU s).
+fn live_episode(env: &mut DrawerEnv, c: &mut IkBaseline) -> (usize, f64) {
+    env.reset(SEED);
+    let mut rec = Recorder {
+        inner: c,
+        targets: Vec::with_capacity(512),
+        cpu_s: 0.0,
+    };
+    ftc_core::controller::run_episode(env, &mut rec, false);
+    (rec.targets.len(), rec.cpu_s)
 }
 
 /// The sine targets of step `k` around `start`.
@@ -436,9 +460,9 @@ fn steps_table() {
     );
     let mut ctrl = Vec::new();
     let r = rate(reps, t, || {
-        let e = record_episode(&mut env, &mut ik);
-        ctrl.push(e.targets.len() as f64 / e.controller_s);
-        e.targets.len()
+        let (n, cpu_s) = live_episode(&mut env, &mut ik);
+        ctrl.push(n as f64 / cpu_s);
+        n
     });
     table.steps("contact_live_ik", r);
     let ctrl = Stat::of(&ctrl[1..]);

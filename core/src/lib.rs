@@ -8,6 +8,7 @@
 
 pub mod assets;
 pub mod batch;
+pub mod campaign;
 pub mod config;
 pub mod controller;
 pub mod driver;

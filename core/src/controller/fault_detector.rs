@@ -1,39 +1,26 @@
 //! Detects failed arm joints from the controller's own observations:
 //! commanded versus measured motion, never the drivers' diagnostics.
 
-/// Length of the detector's memory, control steps.
-const WINDOW: usize = 16;
-
-/// Declares a joint failed when, over the last [`WINDOW`] control steps,
-/// it was commanded to move (the summed command offsets `c` exceed a
-/// threshold) but moved less than a fifth of that in the commanded
-/// direction, or when it moved far from where it was commanded (`m − c`
-/// beyond three thresholds: pulled away, sagging). A healthy Panda joint
-/// under gravity compensation follows its command with a short lag; a
-/// stuck, locked, limp or weak joint does not.
+/// Declares a joint failed when its measured angle stays farther than a
+/// threshold from the angle it was commanded to for a number of consecutive
+/// control steps. The fault-aware IK commands a smooth reference that a
+/// healthy Panda joint under gravity compensation follows within a few
+/// hundredths of a radian; a stuck, locked, limp or weak joint does not.
 #[derive(Clone, Debug)]
 pub struct FaultDetector {
     threshold_rad: f64,
     window: u32,
-    /// Per step: command offset `cmd − q` and measured motion `Δq`.
-    history: [[(f64, f64); 7]; WINDOW],
-    filled: usize,
-    head: usize,
     over: [u32; 7],
     failed: [bool; 7],
     detected_at_step: [Option<u32>; 7],
 }
 
 impl FaultDetector {
-    /// A detector with a motion `threshold_rad` (rad) that must hold for
-    /// `window_steps` consecutive steps before a joint is declared failed.
+    /// A detector with a tracking-error `threshold_rad` (rad) held for `window_steps` steps.
     pub fn new(threshold_rad: f64, window_steps: u32) -> Self {
         Self {
             threshold_rad,
             window: window_steps.max(1),
-            history: [[(0.0, 0.0); 7]; WINDOW],
-            filled: 0,
-            head: 0,
             over: [0; 7],
             failed: [false; 7],
             detected_at_step: [None; 7],
@@ -45,33 +32,20 @@ impl FaultDetector {
         *self = Self::new(self.threshold_rad, self.window);
     }
 
-    /// Feeds one step: the offsets commanded last step (`cmd − q` then, rad)
-    /// and the motion measured since (`q_now − q_then`, rad).
-    pub fn update(&mut self, step: u32, commanded_offset: &[f64; 7], measured_motion: &[f64; 7]) {
-        for i in 0..7 {
-            self.history[self.head][i] = (commanded_offset[i], measured_motion[i]);
-        }
-        self.head = (self.head + 1) % WINDOW;
-        self.filled = (self.filled + 1).min(WINDOW);
-        if self.filled < WINDOW {
-            return;
-        }
+    /// Feeds one step: the targets commanded last step and the positions measured now (rad).
+    pub fn update(&mut self, step: u32, commanded: &[f64; 7], measured: &[f64; 7]) {
         for i in 0..7 {
             if self.failed[i] {
                 continue;
             }
-            let (c, m) = self
-                .history
-                .iter()
-                .fold((0.0, 0.0), |(c, m), h| (c + h[i].0, m + h[i].1));
-            let stalled = c.abs() > self.threshold_rad && m * c.signum() < 0.05 * c.abs();
-            let dragged =
-                (m - c).abs() > 4.0 * self.threshold_rad && m * c.signum() < 0.05 * c.abs();
-            if stalled || dragged {
+            if (commanded[i] - measured[i]).abs() > self.threshold_rad {
                 self.over[i] += 1;
                 if self.over[i] >= self.window {
                     self.failed[i] = true;
                     self.detected_at_step[i] = Some(step);
+                    // The controller re-plans around the failed joint; give
+                    // the others a fresh window to follow the new reference.
+                    self.over = [0; 7];
                 }
             } else {
                 self.over[i] = 0;
@@ -95,25 +69,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_joint_commanded_to_move_that_does_not_is_declared_failed() {
-        let mut d = FaultDetector::new(0.05, 3);
-        let mut offset = [0.01; 7];
-        offset[2] = 0.01;
-        let mut motion = [0.01; 7];
-        motion[2] = 0.0;
-        for k in 0..(WINDOW as u32 + 2) {
-            d.update(k, &offset, &motion);
-        }
+    fn a_joint_that_stays_off_its_command_for_the_window_is_declared_failed() {
+        let mut d = FaultDetector::new(0.08, 3);
+        let cmd = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0];
+        let meas = [0.0; 7];
+        d.update(0, &cmd, &meas);
+        d.update(1, &cmd, &meas);
+        assert!(!d.failed()[2]);
+        d.update(2, &cmd, &meas);
         assert!(d.failed()[2]);
+        assert_eq!(d.detected_at_step(2), Some(2));
         assert_eq!(d.failed().iter().filter(|f| **f).count(), 1);
     }
 
     #[test]
-    fn a_joint_that_follows_with_lag_is_healthy() {
-        let mut d = FaultDetector::new(0.05, 3);
-        for k in 0..100 {
-            d.update(k, &[0.01; 7], &[0.006; 7]);
-        }
+    fn a_brief_lag_is_not_a_fault() {
+        let mut d = FaultDetector::new(0.08, 3);
+        let cmd = [0.2; 7];
+        d.update(0, &cmd, &[0.0; 7]);
+        d.update(1, &cmd, &[0.0; 7]);
+        d.update(2, &cmd, &[0.2; 7]);
+        d.update(3, &cmd, &[0.0; 7]);
         assert!(d.failed().iter().all(|f| !f));
     }
 }

@@ -116,8 +116,8 @@ pub struct IkBaseline {
     trajectory: Option<DrawerTrajectory>,
     plan: Vec<[f64; NUM_JOINTS]>,
     detector: FaultDetector,
-    /// Last step's command offsets (cmd − q) and measured positions.
-    last: Option<([f64; 7], [f64; 7])>,
+    /// The fault-aware modes' joint reference (rad).
+    reference: Option<JointVector>,
     max_velocity: [f64; 7],
     dt: f64,
 }
@@ -142,7 +142,7 @@ impl IkBaseline {
             kin,
             trajectory: None,
             plan: Vec::new(),
-            last: None,
+            reference: None,
         })
     }
 
@@ -154,6 +154,11 @@ impl IkBaseline {
     /// The planned trajectory, once reset.
     pub fn trajectory(&self) -> Option<&DrawerTrajectory> {
         self.trajectory.as_ref()
+    }
+
+    /// The `ik` mode's planned joint targets, one row per control step.
+    pub fn plan(&self) -> &[[f64; NUM_JOINTS]] {
+        &self.plan
     }
 
     /// The fault detector's verdicts.
@@ -220,7 +225,7 @@ impl Controller for IkBaseline {
         let start_pose = self.kin.forward(&q0);
         self.trajectory = DrawerTrajectory::new(&self.task, &self.cfg, start_pose).ok();
         self.detector.reset();
-        self.last = None;
+        self.reference = None;
         if self.mode == IkMode::Planned && self.trajectory.is_some() {
             self.make_plan(&q0);
         }
@@ -239,36 +244,49 @@ impl Controller for IkBaseline {
         let (pose, fingers) = traj.sample(input.time_s + self.dt);
         let mut measured = [0.0; 7];
         measured.copy_from_slice(&input.position[..7]);
-        let usable = match self.mode {
-            IkMode::FaultAware => {
-                if let Some((offset, then)) = &self.last {
-                    let motion: [f64; 7] = std::array::from_fn(|i| measured[i] - then[i]);
-                    self.detector.update(input.step, offset, &motion);
-                }
-                self.detector.failed().map(|f| !f)
+        let q_m = JointVector::from_column_slice(&measured);
+        out[7] = fingers;
+        out[8] = fingers;
+        if self.mode == IkMode::ClosedLoop {
+            // Resolved rate from the measured joints, never faster than a joint can move.
+            let q_next = self.closed_loop(&q_m, &pose, &[true; 7]);
+            for i in 0..7 {
+                let max_step = self.max_velocity[i] * self.dt;
+                out[i] = measured[i] + (q_next[i] - measured[i]).clamp(-max_step, max_step);
             }
+            return;
+        }
+        // Fault-aware: a smooth joint reference re-solved each cycle from the
+        // previous reference, with every failed joint taken where it really
+        // is, so the healthy joints compensate for it.
+        let reference = *self.reference.get_or_insert(q_m);
+        if self.mode == IkMode::FaultAware {
+            let mut cmd = [0.0; 7];
+            cmd.copy_from_slice(reference.as_slice());
+            self.detector.update(input.step, &cmd, &measured);
+        }
+        let usable = match self.mode {
             IkMode::FaultAwareOracle => input
                 .oracle_faults
                 .map(|f| f.map(|x| !x))
                 .unwrap_or([true; 7]),
-            _ => [true; 7],
+            _ => self.detector.failed().map(|f| !f),
         };
-        let q = JointVector::from_column_slice(&measured);
-        let q_next = self.closed_loop(&q, &pose, &usable);
-        // Never command a joint farther than it can move in one cycle.
-        for i in 0..7 {
-            let max_step = self.max_velocity[i] * self.dt;
-            out[i] = measured[i] + (q_next[i] - measured[i]).clamp(-max_step, max_step);
-        }
-        out[7] = fingers;
-        out[8] = fingers;
-        let offset: [f64; 7] = std::array::from_fn(|i| out[i] - measured[i]);
-        self.last = Some((offset, measured));
-        // A failed joint is not fought: it is commanded where it is.
+        let mut base = reference;
         for i in 0..7 {
             if !usable[i] {
-                out[i] = measured[i];
+                base[i] = measured[i];
             }
         }
+        let q_next = self.closed_loop(&base, &pose, &usable);
+        let mut next = base;
+        for i in 0..7 {
+            // Half the joint's speed limit: a reference a healthy joint can follow closely.
+            let max_step = 0.5 * self.max_velocity[i] * self.dt;
+            next[i] = base[i] + (q_next[i] - base[i]).clamp(-max_step, max_step);
+            // A failed joint is not fought: it is commanded where it is.
+            out[i] = if usable[i] { next[i] } else { measured[i] };
+        }
+        self.reference = Some(next);
     }
 }

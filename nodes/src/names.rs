@@ -1,0 +1,44 @@
+//! Topic and service names of the ftc system, in one place.
+//!
+//! Standard names follow ros2_control's conventions (FACTS §6); the
+//! simulator's own endpoints live under its node name.
+
+/// `sensor_msgs/JointState`, measured state of the 9 Panda joints.
+pub const JOINT_STATES: &str = "/joint_states";
+/// `diagnostic_msgs/DiagnosticArray`, health of every joint driver.
+pub const DIAGNOSTICS: &str = "/diagnostics";
+/// `rosgraph_msgs/Clock`, simulation time.
+pub const CLOCK: &str = crate::clock::CLOCK_TOPIC;
+
+/// Endpoints of the `/panda_sim` node.
+pub mod panda_sim {
+    /// Node name.
+    pub const NODE: &str = "panda_sim";
+    /// `std_msgs/Float64MultiArray` in: 9 joint position targets (rad, m
+    /// for the fingers), in `/joint_states` order, as a forward command
+    /// controller takes them.
+    pub const COMMANDS: &str = "/panda_sim/commands";
+    /// `ftc_interfaces/EpisodeStatus` out, every policy step.
+    pub const EPISODE_STATUS: &str = "/panda_sim/episode_status";
+    /// `ftc_interfaces/srv/InjectFault`.
+    pub const INJECT_FAULT: &str = "/panda_sim/inject_fault";
+    /// `std_srvs/srv/Trigger`: clear every fault.
+    pub const CLEAR_FAULTS: &str = "/panda_sim/clear_faults";
+    /// `ftc_interfaces/srv/ResetEpisode`.
+    pub const RESET_EPISODE: &str = "/panda_sim/reset_episode";
+    /// `ftc_interfaces/srv/LoadScenario`.
+    pub const LOAD_SCENARIO: &str = "/panda_sim/load_scenario";
+}
+
+/// Endpoints of the policy controller node.
+pub mod controller {
+    /// Node name.
+    pub const NODE: &str = "ftc_controller";
+    /// `ftc_interfaces/ActivePolicy` out, latched.
+    pub const ACTIVE_POLICY: &str = "/ftc_controller/active_policy";
+    /// `ftc_interfaces/srv/SwapPolicy`.
+    pub const SWAP_POLICY: &str = "/ftc_controller/swap_policy";
+}
+
+/// `ftc_interfaces/TrainingProgress`, from a training run.
+pub const TRAINING_PROGRESS: &str = "/training/progress";

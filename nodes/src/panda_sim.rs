@@ -1,0 +1,69 @@
+//! Parameters of the `/panda_sim` node, declared here so the node, its
+//! tests and its `--help` share one table.
+
+use ftc_msgs::ftc_interfaces::EpisodeStatus;
+
+use crate::{ParamSpec, ParamTable};
+
+/// `control_rate_hz`: policy steps per second of simulated time.
+pub const CONTROL_RATE_HZ: &str = "control_rate_hz";
+/// `stepping_mode`: `realtime` or `lockstep`.
+pub const STEPPING_MODE: &str = "stepping_mode";
+/// `scenario`: built-in name or YAML path.
+pub const SCENARIO: &str = "scenario";
+/// `seed`: seed of the first episode.
+pub const SEED: &str = "seed";
+/// `watchdog_timeout_s`: hold the arm when commands stop for this long.
+pub const WATCHDOG_TIMEOUT_S: &str = "watchdog_timeout_s";
+
+/// The parameter table of `/panda_sim`.
+pub fn parameters() -> ParamTable {
+    ParamTable::new(vec![
+        ParamSpec::double(CONTROL_RATE_HZ, 60.0)
+            .range(1.0, 1000.0)
+            .describe("policy steps per second of simulated time, in Hz (the authors': 60)"),
+        ParamSpec::string(STEPPING_MODE, EpisodeStatus::REALTIME).one_of(&EpisodeStatus::STEPPING_MODES).describe(
+            "\"realtime\": step on the wall clock at control_rate_hz; \"lockstep\": one step per command received",
+        ),
+        ParamSpec::string(SCENARIO, "no_fault")
+            .check_with(|v| match v {
+                ros2_client::ParameterValue::String(s) if s.trim().is_empty() => Err("must not be empty".into()),
+                _ => Ok(()),
+            })
+            .describe("scenario to load: a built-in name or the path of a scenario YAML file"),
+        ParamSpec::integer(SEED, 0).int_range(0, i64::MAX).describe("seed of the first episode (>= 0)"),
+        ParamSpec::double(WATCHDOG_TIMEOUT_S, 0.1)
+            .range(0.001, 60.0)
+            .describe("hold the arm at its last targets when no command came for this long, in s (wall clock)"),
+    ])
+    .expect("the panda_sim parameter table is valid")
+}
+
+#[cfg(test)]
+mod tests {
+    use ros2_client::ParameterValue;
+
+    use super::*;
+
+    #[test]
+    fn the_table_is_valid_and_checks_its_values() {
+        let t = parameters();
+        assert!(t
+            .check(
+                STEPPING_MODE,
+                &ParameterValue::String("lockstep".into()),
+                None
+            )
+            .is_ok());
+        assert!(t
+            .check(STEPPING_MODE, &ParameterValue::String("fast".into()), None)
+            .is_err());
+        assert!(t
+            .check(SCENARIO, &ParameterValue::String(" ".into()), None)
+            .is_err());
+        assert!(t
+            .check(WATCHDOG_TIMEOUT_S, &ParameterValue::Double(0.0), None)
+            .is_err());
+        assert!(t.check(SEED, &ParameterValue::Integer(-1), None).is_err());
+    }
+}

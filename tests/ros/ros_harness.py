@@ -1,0 +1,384 @@
+"""Harness for ROS 2 integration tests of the Rust nodes, with rclpy as the independent client.
+
+The fixtures are registered by ``conftest.py``; test modules import the helper types from here
+(``from ros_harness import Probe, RustNodeLauncher, Target``).
+
+Fixtures:
+
+- ``domain_id``: a ROS_DOMAIN_ID of this test's own, held with a file lock, so parallel tests
+  (pytest-xdist workers, concurrent pytest runs on the machine) never hear each other's nodes.
+- ``rust_binaries``: builds Rust binaries and examples once per session (``cargo build``) and
+  gives their paths.
+- ``probe``: an rclpy node on the test's domain, with helpers to wait on the ROS graph, collect
+  messages and call services.
+- ``rust_node``: starts a Rust node binary on the test's domain (ROS_DISTRO=jazzy), waits until
+  it appears in the graph (bounded, failing with its stderr), and stops it at the end of the test
+  (SIGTERM, then SIGKILL).
+
+Needs the Python venv with the ROS 2 Jazzy wheels (rclpy) active; the ``ftc_interfaces`` types
+need ``scripts/build-interfaces.sh <venv>`` first (tests that need them skip otherwise).
+
+Environment: tests use domains ``FTC_TEST_DOMAIN_BASE`` (default 10) to 101, locked in
+``FTC_TEST_LOCK_DIR`` (default the temp dir). ``CARGO`` and ``CARGO_TARGET_DIR`` are honoured;
+``FTC_CARGO_PROFILE=release`` builds release.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import itertools
+import json
+import os
+import signal
+import subprocess
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+import rclpy
+import rclpy.context
+import rclpy.executors
+import rclpy.node
+
+REPO = Path(__file__).resolve().parents[2]
+DOMAIN_MAX = 101
+
+_LOCK_DIR = Path(os.environ.get("FTC_TEST_LOCK_DIR", tempfile.gettempdir()))
+_next_candidate = itertools.count()
+
+
+class DomainLease:
+    """A ROS_DOMAIN_ID held by this process: an exclusive lock on a file per domain.
+
+    The lock keeps any other test, xdist worker or concurrent pytest run on this machine (other
+    people's too) off the domain while the test runs; it goes when released or when the
+    process dies.
+    """
+
+    def __init__(self) -> None:
+        base = int(os.environ.get("FTC_TEST_DOMAIN_BASE", "10"))
+        if not 1 <= base <= DOMAIN_MAX:
+            raise RuntimeError(
+                f"FTC_TEST_DOMAIN_BASE={base} is outside 1..{DOMAIN_MAX}"
+            )
+        candidates = list(range(base, DOMAIN_MAX + 1))
+        # Rotate so that consecutive tests use different domains: a participant of the last
+        # test that was killed hard may linger in DDS discovery for a while.
+        start = (next(_next_candidate) * 7 + os.getpid()) % len(candidates)
+        for domain in candidates[start:] + candidates[:start]:
+            path = _LOCK_DIR / f"ftc-ros-domain-{domain}.lock"
+            fd = os.open(path, os.O_CREAT | os.O_RDWR, 0o666)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                continue
+            self.domain, self._fd = domain, fd
+            return
+        raise RuntimeError(
+            f"every ROS domain in {base}..{DOMAIN_MAX} is in use by other tests"
+        )
+
+    def release(self) -> None:
+        fcntl.flock(self._fd, fcntl.LOCK_UN)
+        os.close(self._fd)
+
+
+@pytest.fixture
+def domain_id() -> Iterator[int]:
+    """A ROS_DOMAIN_ID of this test's own, held until the test's nodes are gone."""
+    lease = DomainLease()
+    try:
+        yield lease.domain
+    finally:
+        lease.release()
+
+
+# ---------------------------------------------------------------------------------------------
+# Building Rust targets
+
+
+@dataclass(frozen=True)
+class Target:
+    """A cargo target: package and ``bin`` or ``example`` name."""
+
+    package: str
+    name: str
+    kind: str = "bin"  # or "example"
+
+
+class RustBinaries:
+    """Builds cargo targets (once per session) and returns their executables."""
+
+    def __init__(self) -> None:
+        self._built: dict[Target, Path] = {}
+
+    def path(self, target: Target) -> Path:
+        if target not in self._built:
+            self._built[target] = self._build(target)
+        return self._built[target]
+
+    @staticmethod
+    def _build(target: Target) -> Path:
+        cargo = os.environ.get("CARGO", "cargo")
+        cmd = [cargo, "build", "-p", target.package, f"--{target.kind}", target.name]
+        cmd += ["--message-format=json-render-diagnostics"]
+        if os.environ.get("FTC_CARGO_PROFILE", "dev") == "release":
+            cmd.append("--release")
+        proc = subprocess.run(
+            cmd, cwd=REPO, capture_output=True, text=True, timeout=1800, check=False
+        )
+        if proc.returncode != 0:
+            pytest.fail(
+                f"`{' '.join(cmd)}` failed:\n{proc.stderr[-4000:]}", pytrace=False
+            )
+        for line in proc.stdout.splitlines():
+            try:
+                msg = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if (
+                msg.get("reason") == "compiler-artifact"
+                and msg.get("executable")
+                and msg["target"]["name"] == target.name
+                and target.kind in msg["target"]["kind"]
+            ):
+                return Path(msg["executable"])
+        pytest.fail(
+            f"`{' '.join(cmd)}` built no executable named {target.name}", pytrace=False
+        )
+
+
+@pytest.fixture(scope="session")
+def rust_binaries() -> RustBinaries:
+    return RustBinaries()
+
+
+# ---------------------------------------------------------------------------------------------
+# The rclpy side
+
+
+class Probe:
+    """An rclpy node on one domain, with bounded waits on the graph and on messages."""
+
+    def __init__(self, domain: int, name: str = "ftc_test_probe") -> None:
+        self.domain = domain
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.node.Node(name, context=self.context)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            self.executor.spin_once(timeout_sec=min(left, 0.05))
+
+    def spin_until(self, predicate: Callable[[], bool], timeout: float) -> bool:
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def node_names(self) -> list[tuple[str, str]]:
+        return self.node.get_node_names_and_namespaces()
+
+    def has_node(self, name: str, namespace: str = "/") -> bool:
+        return (name, namespace) in self.node_names()
+
+    def topic_types(self) -> dict[str, list[str]]:
+        return dict(self.node.get_topic_names_and_types())
+
+    def service_types(self) -> dict[str, list[str]]:
+        return dict(self.node.get_service_names_and_types())
+
+    def wait_for_node(
+        self, name: str, namespace: str = "/", timeout: float = 15.0
+    ) -> bool:
+        return self.spin_until(lambda: self.has_node(name, namespace), timeout)
+
+    def collect(
+        self, msg_type: Any, topic: str, seconds: float, qos: Any = 10
+    ) -> list[Any]:
+        """Messages on ``topic`` received during ``seconds`` (after the subscription matched)."""
+        got: list[Any] = []
+        sub = self.node.create_subscription(msg_type, topic, got.append, qos)
+        try:
+            self.spin_until(lambda: sub.get_publisher_count() > 0, 10.0)
+            got.clear()
+            self.spin_for(seconds)
+            return list(got)
+        finally:
+            self.node.destroy_subscription(sub)
+
+    def first(
+        self, msg_type: Any, topic: str, timeout: float = 10.0, qos: Any = 10
+    ) -> Any | None:
+        got: list[Any] = []
+        sub = self.node.create_subscription(msg_type, topic, got.append, qos)
+        try:
+            self.spin_until(lambda: bool(got), timeout)
+            return got[0] if got else None
+        finally:
+            self.node.destroy_subscription(sub)
+
+    def call(
+        self, srv_type: Any, service: str, request: Any, timeout: float = 10.0
+    ) -> Any:
+        """Calls ``service`` and returns the response; fails the test on timeout."""
+        client = self.node.create_client(srv_type, service)
+        try:
+            if not self.spin_until(client.service_is_ready, timeout):
+                pytest.fail(
+                    f"service {service} not available within {timeout} s", pytrace=False
+                )
+            future = client.call_async(request)
+            if not self.spin_until(future.done, timeout):
+                pytest.fail(
+                    f"service {service} did not answer within {timeout} s",
+                    pytrace=False,
+                )
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+
+@pytest.fixture
+def probe(domain_id: int) -> Iterator[Probe]:
+    """An rclpy node on the test's domain."""
+    p = Probe(domain_id)
+    try:
+        yield p
+    finally:
+        p.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# The Rust side
+
+
+@dataclass
+class RustProcess:
+    """A running Rust node binary."""
+
+    popen: subprocess.Popen[bytes]
+    node_name: str
+    namespace: str
+    domain: int
+    stdout_path: Path
+    stderr_path: Path
+    cmd: list[str] = field(default_factory=list)
+
+    def stderr(self) -> str:
+        return self.stderr_path.read_text(errors="replace")
+
+    def stdout(self) -> str:
+        return self.stdout_path.read_text(errors="replace")
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def stop(self, timeout: float = 10.0) -> int:
+        """SIGTERM, then SIGKILL after ``timeout``; returns the exit code."""
+        if self.popen.poll() is None:
+            self.popen.send_signal(signal.SIGTERM)
+            try:
+                self.popen.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                self.popen.kill()
+                self.popen.wait(timeout=timeout)
+        return self.popen.returncode
+
+    def describe(self) -> str:
+        code = self.popen.poll()
+        state = "still running" if code is None else f"exited with {code}"
+        tail = self.stderr()[-3000:] or "(no stderr)"
+        return f"`{' '.join(self.cmd)}` (domain {self.domain}) {state}; stderr:\n{tail}"
+
+
+class RustNodeLauncher:
+    """Starts Rust node binaries on one domain and stops them all at teardown."""
+
+    def __init__(self, binaries: RustBinaries, probe: Probe, tmp_path: Path) -> None:
+        self.binaries = binaries
+        self.probe = probe
+        self.tmp_path = tmp_path
+        self.processes: list[RustProcess] = []
+
+    def __call__(
+        self,
+        target: Target,
+        node_name: str,
+        *,
+        namespace: str = "/",
+        args: tuple[str, ...] | list[str] = (),
+        env: dict[str, str] | None = None,
+        wait: bool = True,
+        timeout: float = 20.0,
+    ) -> RustProcess:
+        exe = self.binaries.path(target)
+        full_env = dict(os.environ)
+        full_env.update(
+            {"ROS_DOMAIN_ID": str(self.probe.domain), "ROS_DISTRO": "jazzy"}
+        )
+        full_env.setdefault("RUST_LOG", "warn")
+        full_env.setdefault("RUST_BACKTRACE", "1")
+        if env:
+            full_env.update(env)
+        n = len(self.processes)
+        out = self.tmp_path / f"{target.name}-{n}.stdout"
+        err = self.tmp_path / f"{target.name}-{n}.stderr"
+        cmd = [str(exe), *args]
+        with out.open("wb") as fo, err.open("wb") as fe:
+            popen = subprocess.Popen(
+                cmd, env=full_env, stdout=fo, stderr=fe, stdin=subprocess.DEVNULL
+            )
+        proc = RustProcess(
+            popen, node_name, namespace, self.probe.domain, out, err, cmd
+        )
+        self.processes.append(proc)
+        if wait:
+            appeared = self.probe.spin_until(
+                lambda: not proc.alive() or self.probe.has_node(node_name, namespace),
+                timeout,
+            )
+            if not proc.alive():
+                pytest.fail(
+                    f"node {namespace} {node_name} died at start: {proc.describe()}",
+                    pytrace=False,
+                )
+            if not appeared:
+                proc.stop()
+                pytest.fail(
+                    f"node {node_name} (namespace {namespace}) did not appear in the graph within "
+                    f"{timeout} s; graph has {self.probe.node_names()}; {proc.describe()}",
+                    pytrace=False,
+                )
+        return proc
+
+    def stop_all(self) -> None:
+        for proc in self.processes:
+            proc.stop()
+
+
+@pytest.fixture
+def rust_node(
+    rust_binaries: RustBinaries, probe: Probe, tmp_path: Path
+) -> Iterator[RustNodeLauncher]:
+    """Starts Rust node binaries on the test's domain; all are stopped after the test."""
+    launcher = RustNodeLauncher(rust_binaries, probe, tmp_path)
+    try:
+        yield launcher
+    finally:
+        launcher.stop_all()

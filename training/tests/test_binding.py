@@ -1,0 +1,107 @@
+"""The ftc_env binding: shapes, dtypes, determinism, statistics, constants, errors."""
+
+from pathlib import Path
+
+import ftc_env
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def fnv1a64(data: bytes) -> int:
+    h = 0xCBF29CE484222325
+    for b in data:
+        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def test_step_shapes_and_dtypes():
+    n = 4
+    env = ftc_env.VecEnv(n, seed=3, faults="paper", reward="paper")
+    obs = env.reset(3)
+    assert obs.shape == (n, ftc_env.OBS_DIM) == (n, 23) and obs.dtype == np.float32
+    assert env.privileged().shape == (n, 8)
+    out = env.step(np.zeros((n, ftc_env.ACTION_DIM), np.float32))
+    obs, rew, term, trunc, failed, final_obs, priv, terms = out
+    assert obs.shape == final_obs.shape == (n, 23)
+    assert rew.shape == (n,) and rew.dtype == np.float32
+    for flag in (term, trunc, failed):
+        assert flag.shape == (n,) and flag.dtype == np.bool_
+    assert priv.shape == (n, ftc_env.PRIVILEGED_DIM) and priv.dtype == np.float32
+    assert terms.shape == (n, len(ftc_env.REWARD_TERMS)) and terms.dtype == np.float32
+    np.testing.assert_allclose(terms[:, -1], rew, rtol=1e-6)
+    assert np.all(np.abs(obs) <= 5.0)
+
+
+def test_same_seed_same_actions_same_observations():
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (40, 3, 9)).astype(np.float32)
+    runs = []
+    for _ in range(2):
+        env = ftc_env.VecEnv(3, seed=11, faults="all")
+        obs = [env.reset(11)]
+        for a in actions:
+            obs.append(env.step(a)[0])
+        runs.append(np.stack(obs))
+    np.testing.assert_array_equal(runs[0], runs[1])
+    other = ftc_env.VecEnv(3, seed=12, faults="all").reset(12)
+    assert not np.array_equal(other, runs[0][0])
+
+
+def test_episodes_end_and_report_statistics():
+    env = ftc_env.VecEnv(2, seed=0, faults="permanent")
+    env.reset(0)
+    steps = env.info()["episode_steps"]
+    trunc_seen = np.zeros(2, bool)
+    for _ in range(steps):
+        _, _, _, trunc, _, _, _, _ = env.step(np.zeros((2, 9), np.float32))
+        trunc_seen |= trunc
+    assert trunc_seen.all(), "a zero policy never opens the drawer: both time out"
+    f = env.take_finished()
+    for key in ("env", "success", "completion_time_s", "grasp_travel_fraction", "opened_by_grasp",
+                "peak_ee_speed", "peak_joint_speed_ratio", "return", "steps"):
+        assert f[key].shape == (2,), key
+    assert not f["success"].any() and np.isnan(f["completion_time_s"]).all()
+    assert (f["steps"] == steps).all()
+    assert env.take_finished()["env"].size == 0
+
+
+def test_constants_and_task_version():
+    info = ftc_env.task_info()
+    assert info["obs_dim"] == 23 and info["action_dim"] == 9
+    assert info["joint_names"] == [f"panda_joint{i}" for i in range(1, 8)] + ["panda_finger_joint1",
+                                                                            "panda_finger_joint2"]
+    assert abs(info["control_dt_s"] - 1 / 60) < 1e-12 and info["episode_steps"] == 500
+    assert info["action_scale"] == 7.5 and info["obs_clip"] == 5.0 and info["obs_velocity_scale"] == 0.1
+    assert len(info["joint_lower"]) == len(info["joint_upper"]) == 9
+    expected = f"task-fnv1a64:{fnv1a64((REPO / 'assets' / 'task.yaml').read_bytes()):016x}"
+    assert info["task_version"] == ftc_env.task_version() == expected
+    assert ftc_env.VecEnv(1).info()["task_version"] == expected
+    assert ftc_env.task_info(reward="grasp")["reward_variant"] == "grasp"
+
+
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="reward"):
+        ftc_env.VecEnv(1, reward="nope")
+    with pytest.raises(ValueError):
+        ftc_env.VecEnv(1, faults="no_such_scenario")
+    with pytest.raises(ValueError):
+        ftc_env.VecEnv(0)
+    env = ftc_env.VecEnv(2)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros((3, 9), np.float32))
+    with pytest.raises(ValueError, match="contiguous"):
+        env.step(np.zeros((2, 18), np.float32)[:, ::2])
+
+
+def test_gym_wrapper():
+    from ftc_gym import FtcVectorEnv
+
+    env = FtcVectorEnv(num_envs=3, seed=1)
+    obs, info = env.reset(seed=1)
+    assert obs.shape == (3, 23) and info["privileged"].shape == (3, 8)
+    obs, rew, term, trunc, info = env.step(env.action_space.sample())
+    assert env.observation_space.shape == (3, 23) and env.action_space.shape == (3, 9)
+    assert rew.shape == term.shape == trunc.shape == (3,)
+    assert info["final_obs"].shape == (3, 23)

@@ -1,0 +1,91 @@
+"""PPO pieces: GAE by hand, the ONNX export round trip and its contract, a smoke run."""
+
+import json
+
+import numpy as np
+import onnx
+import onnxruntime as ort
+import ppo
+import pytest
+import torch
+
+
+def test_gae_matches_a_hand_computed_example():
+    g, lam = 0.9, 0.5
+    # One env, 3 steps. Step 1 ends the episode by success (bootstrapped with
+    # V(final_obs) = 4); step 2 starts a new one, and the rollout ends after it
+    # (bootstrapped with V(s_3) = 5).
+    r = np.array([[1.0], [2.0], [3.0]])
+    v = np.array([[0.5], [1.0], [2.0]])
+    nv = np.array([[1.0], [4.0], [5.0]])  # V(s1), V(final_obs_1), V(s3)
+    done = np.array([[0.0], [1.0], [0.0]])
+    term = np.zeros_like(done)
+    adv, ret = ppo.compute_gae(r, v, nv, done, term, g, lam)
+    d2 = 3 + 0.9 * 5 - 2  # 5.5
+    d1 = 2 + 0.9 * 4 - 1  # 4.6
+    d0 = 1 + 0.9 * 1 - 0.5  # 1.4
+    a1 = d1  # the episode ended: nothing flows back from step 2
+    a0 = d0 + g * lam * a1
+    np.testing.assert_allclose(adv[:, 0], [a0, a1, d2])
+    np.testing.assert_allclose(ret, adv + v)
+    # A true terminal (physics failure) at step 1 drops the bootstrap.
+    adv_t, _ = ppo.compute_gae(r, v, nv, done, done, g, lam)
+    np.testing.assert_allclose(adv_t[1, 0], 2 - 1)
+    np.testing.assert_allclose(adv_t[0, 0], d0 + g * lam * (2 - 1))
+
+
+def test_running_mean_std_matches_numpy():
+    rms = ppo.RunningMeanStd(3)
+    x = np.random.default_rng(0).normal(2.0, 3.0, (500, 3))
+    for chunk in np.split(x, 5):
+        rms.update(torch.from_numpy(chunk))
+    np.testing.assert_allclose(rms.mean.numpy(), x.mean(0), rtol=1e-3)
+    np.testing.assert_allclose(rms.var.numpy(), x.var(0), rtol=1e-3)
+
+
+@pytest.fixture
+def agent():
+    torch.manual_seed(0)
+    a = ppo.Agent(23, 8, 9, ppo.Args())
+    a.obs_rms.update(torch.randn(1000, 23) * 3 + 1)
+    return a
+
+
+def test_onnx_round_trip_and_contract(agent, tmp_path):
+    import ftc_env
+
+    info = ftc_env.task_info()
+    meta = ppo.policy_contract(info, {"reward": "paper", "faults": "paper", "env_steps": 0, "seed": 1})
+    path = tmp_path / "p.onnx"
+    err = ppo.export_onnx(agent.actor, path, meta, 23)
+    assert err < 1e-5
+    sess = ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    (inp,), (out,) = sess.get_inputs(), sess.get_outputs()
+    assert inp.name == "obs" and inp.shape[1] == 23 and out.name == "action" and out.shape[1] == 9
+    x = np.random.default_rng(1).normal(0, 2, (1, 23)).astype(np.float32)
+    with torch.no_grad():
+        ref = agent.actor(torch.from_numpy(x)).numpy()
+    np.testing.assert_allclose(sess.run(["action"], {"obs": x})[0], ref, atol=1e-5)
+    props = {p.key: p.value for p in onnx.load(str(path)).metadata_props}
+    assert props["contract_version"] == "ftc-policy/1"
+    assert props["task_version"] == ftc_env.task_version()
+    assert props["obs_dim"] == "23" and props["action_dim"] == "9"
+    assert json.loads(props["joint_names"])[2] == "panda_joint3"
+    assert float(props["action_scale"]) == 7.5
+    assert json.loads(props["speed_scales"]) == [1.0] * 7 + [0.1] * 2
+    assert abs(float(props["control_period_s"]) - 1 / 60) < 1e-12
+    layout = json.loads(props["obs_layout"])
+    assert layout["clip"] == 5.0 and sum(t["size"] for t in layout["terms"]) == 23
+    assert json.loads(props["trained_with"])["faults"] == "paper"
+
+
+def test_smoke_run_writes_outputs_and_repeats(tmp_path):
+    rows = []
+    for name in ("a", "b"):
+        args = ppo.parse_args(["--smoke", "--exp-name", name, "--run-dir", str(tmp_path)])
+        rows.append(ppo.train(args))
+        run = tmp_path / name
+        for f in ("progress.csv", "policy.onnx", "rewards.png", "checkpoints/latest.pt"):
+            assert (run / f).exists(), f
+    for k in ("loss/policy", "loss/value", "reward/total", "loss/approx_kl"):
+        assert rows[0][k] == rows[1][k], k
