@@ -79,11 +79,31 @@ reward:
   open_bonus_1: { above_m: 0.01, value: 0.5 }
   open_bonus_2: { above_m: 0.2, handle_factor: 1.0 }
   open_bonus_3: { above_m: 0.39, handle_factor: 2.0 }
-  # Only used by the `grasp` variant: a bonus per step while both fingers
-  # hold the handle, and a penalty on end-effector speed above a comfort speed.
+  # Only used by the `grasp` variant (core/src/task/reward.rs), where opening
+  # pays only while grasping: the open term and the bonuses count only while
+  # both finger pads hold the handle bar (so hooking it earns nothing), plus a
+  # bonus per step while holding, pre-grasp finger shaping (fingers open while
+  # the grasp points are farther apart than pregrasp_radius_m; within it, and
+  # with the left finger above and the right one below the bar, reward for
+  # closing them) and a penalty on end-effector speed above a comfort speed.
   grasp_weight: 2.0
-  ee_speed_comfort_mps: 0.5
+  ee_speed_comfort_mps: 0.8
   ee_speed_penalty: 2.0
+  # Sharp reach 1 − tanh(d / reach_scale_m) (the paper's 1/(1+d²) is flat at
+  # the centimetre scale of a grasp), and the same again while the fingers
+  # straddle the bar.
+  reach_weight: 2.0
+  reach_scale_m: 0.05
+  straddle_weight: 2.0
+  pregrasp_radius_m: 0.03
+  # Per m/s of drawer opening speed: a reward while grasping (equal to the
+  # speed penalty, so pulling faster than the comfort speed gains nothing) and
+  # a penalty while not (hooking the bar and yanking costs).
+  grasped_pull_weight: 2.0
+  ungrasped_pull_penalty: 10.0
+  closure_weight: 1.0
+  open_fingers_weight: 0.25
+  finger_open_m: 0.04
 
 success:
   drawer_open_m: 0.37

@@ -193,7 +193,9 @@ pub struct OpenBonus {
 pub enum RewardVariant {
     /// The paper's reward.
     Paper,
-    /// The paper's reward plus a grasp term and an end-effector speed penalty.
+    /// Opening pays only while grasping: the paper's reach terms, pre-grasp
+    /// finger shaping, a grasp bonus, the paper's open terms times the grasp
+    /// indicator, and an end-effector speed penalty (see `task::reward`).
     Grasp,
 }
 
@@ -223,6 +225,45 @@ pub struct RewardConfig {
     pub ee_speed_comfort_mps: f64,
     /// `grasp` variant: penalty per m/s above the comfort speed.
     pub ee_speed_penalty: f64,
+    /// `grasp` variant: distance between the grasp points within which
+    /// closing the straddling fingers is rewarded, m (0: no pre-grasp shaping).
+    #[serde(default)]
+    pub pregrasp_radius_m: f64,
+    /// `grasp` variant: weight of the finger-closure reward near the handle.
+    #[serde(default)]
+    pub closure_weight: f64,
+    /// `grasp` variant: weight of the open-fingers reward away from the handle.
+    #[serde(default)]
+    pub open_fingers_weight: f64,
+    /// `grasp` variant: weight of the sharp reach term `1 − tanh(d / reach_scale_m)`
+    /// (the paper's `1/(1+d²)` is flat at the centimetre scale of a grasp).
+    #[serde(default)]
+    pub reach_weight: f64,
+    /// `grasp` variant: length scale of the sharp reach term, m.
+    #[serde(default = "default_reach_scale_m")]
+    pub reach_scale_m: f64,
+    /// `grasp` variant: weight of the straddle term (left finger above and right
+    /// finger below the bar, times the sharp reach term).
+    #[serde(default)]
+    pub straddle_weight: f64,
+    /// `grasp` variant: reward per m/s of drawer opening speed while grasping.
+    #[serde(default)]
+    pub grasped_pull_weight: f64,
+    /// `grasp` variant: penalty per m/s of drawer opening speed while not grasping
+    /// (hooking the bar and yanking costs).
+    #[serde(default)]
+    pub ungrasped_pull_penalty: f64,
+    /// `grasp` variant: finger opening counted as fully open, m.
+    #[serde(default = "default_finger_open_m")]
+    pub finger_open_m: f64,
+}
+
+fn default_finger_open_m() -> f64 {
+    0.04
+}
+
+fn default_reach_scale_m() -> f64 {
+    0.05
 }
 
 /// When the task is solved.

@@ -1,5 +1,25 @@
 //! The reward, term by term (the paper's section "Reward Function" with the
 //! authors' weights), plus the terms of the `grasp` variant.
+//!
+//! `paper`: `dist_w·dist + rot_w·rot + open_w·open + bonus` (FACTS §2).
+//!
+//! `grasp`: opening the drawer pays only while both fingers hold the handle
+//! bar, so hooking the bar and yanking earns nothing (FACTS §8.4):
+//!
+//! ```text
+//! dist_w·dist + rot_w·rot                                  reach, as the paper
+//! + reach_w · k + straddle_w · straddle · k                 sharp reach, k = 1 − tanh(d / reach_scale)
+//! + closure_w · straddle · [d ≤ pregrasp_radius] · closure  close the fingers around the bar
+//! + open_fingers_w · [d > pregrasp_radius] · opening        keep them open on the way there
+//! + grasp_w · g                                             hold it
+//! + g · (open_w·open + bonus)                               open the drawer, only while holding
+//! + q̇⁺ · (grasped_pull_w · g − ungrasped_pull_penalty · (1 − g))   pull while holding, never without
+//! − ee_speed_penalty · max(0, |v_tcp| − ee_speed_comfort)
+//! ```
+//!
+//! with `g` = [`is_grasping`], `straddle` = left finger above and right finger
+//! below the bar's centre, `opening` = mean finger opening / `finger_open_m`
+//! and `closure` = 1 − `opening` (both clamped to [0, 1]).
 
 use crate::config::{RewardVariant, TaskConfig};
 use crate::physics::{ContactReport, SceneState};
@@ -23,6 +43,12 @@ pub struct RewardTerms {
     pub grasp: f64,
     /// `grasp` variant: end-effector speed above the comfort speed, m/s.
     pub overspeed: f64,
+    /// `grasp` variant: the pre-grasp terms, weighted (sharp reach, straddle,
+    /// finger closure near the handle, open fingers away from it).
+    pub pregrasp: f64,
+    /// `grasp` variant: the drawer-speed term, weighted (reward while grasping,
+    /// penalty while not).
+    pub pull: f64,
     /// The weighted sum.
     pub total: f64,
 }
@@ -74,18 +100,44 @@ pub fn compute_reward(
             bonus += b.value + b.handle_factor * handle;
         }
     }
-    let mut total = r.dist_weight * dist + r.rot_weight * rot + r.open_weight * open + bonus;
-
-    let (mut grasp, mut overspeed) = (0.0, 0.0);
-    if r.variant == RewardVariant::Grasp {
-        grasp = if is_grasping(frames, contacts) {
-            1.0
-        } else {
-            0.0
-        };
-        overspeed = (tcp_speed - r.ee_speed_comfort_mps).max(0.0);
-        total += r.grasp_weight * grasp - r.ee_speed_penalty * overspeed;
-    }
+    let (mut grasp, mut overspeed, mut pregrasp, mut pull) = (0.0, 0.0, 0.0, 0.0);
+    let total = match r.variant {
+        RewardVariant::Paper => {
+            r.dist_weight * dist + r.rot_weight * rot + r.open_weight * open + bonus
+        }
+        RewardVariant::Grasp => {
+            grasp = if is_grasping(frames, contacts) {
+                1.0
+            } else {
+                0.0
+            };
+            overspeed = (tcp_speed - r.ee_speed_comfort_mps).max(0.0);
+            let fingers = 0.5 * (state.position[7] + state.position[8]);
+            let opening = (fingers / r.finger_open_m).clamp(0.0, 1.0);
+            pregrasp = if d <= r.pregrasp_radius_m {
+                if handle > 0.0 {
+                    r.closure_weight * (1.0 - opening)
+                } else {
+                    0.0
+                }
+            } else {
+                r.open_fingers_weight * opening
+            };
+            let reach = 1.0 - (d / r.reach_scale_m).tanh();
+            let straddle = if handle > 0.0 { reach } else { 0.0 };
+            pregrasp += r.reach_weight * reach + r.straddle_weight * straddle;
+            let opening_speed = state.drawer_velocity.max(0.0);
+            pull = opening_speed
+                * (r.grasped_pull_weight * grasp - r.ungrasped_pull_penalty * (1.0 - grasp));
+            r.dist_weight * dist
+                + r.rot_weight * rot
+                + pregrasp
+                + pull
+                + r.grasp_weight * grasp
+                + grasp * (r.open_weight * open + bonus)
+                - r.ee_speed_penalty * overspeed
+        }
+    };
     RewardTerms {
         dist,
         rot,
@@ -94,6 +146,106 @@ pub fn compute_reward(
         bonus,
         grasp,
         overspeed,
+        pregrasp,
+        pull,
         total,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Isometry3, Vector3};
+
+    fn setup(drawer: f64, fingers: f64) -> (SceneState, TaskFrames) {
+        let mut state = SceneState {
+            drawer_position: drawer,
+            ..Default::default()
+        };
+        state.position[7] = fingers;
+        state.position[8] = fingers;
+        let bar = Vector3::new(0.35 + drawer, 0.0, 0.72);
+        let frames = TaskFrames {
+            robot_grasp: bar + Vector3::new(0.005, 0.0, 0.0),
+            drawer_grasp: bar,
+            hand: Isometry3::identity(),
+            drawer: Isometry3::identity(),
+            left_finger: bar + Vector3::new(0.0, 0.0, 0.02),
+            right_finger: bar - Vector3::new(0.0, 0.0, 0.02),
+        };
+        (state, frames)
+    }
+
+    fn cfg(variant: RewardVariant) -> TaskConfig {
+        let mut c = TaskConfig::shipped().expect("shipped task");
+        c.reward.variant = variant;
+        c
+    }
+
+    #[test]
+    fn paper_total_ignores_contacts_and_speed() {
+        let c = cfg(RewardVariant::Paper);
+        let (s, f) = setup(0.25, 0.01);
+        let held = ContactReport {
+            left_on_handle: true,
+            right_on_handle: true,
+        };
+        let a = compute_reward(&s, &f, &held, 3.0, &c);
+        let b = compute_reward(&s, &f, &ContactReport::default(), 0.0, &c);
+        assert_eq!(a.total, b.total);
+        let expected = c.reward.dist_weight * a.dist
+            + c.reward.rot_weight * a.rot
+            + c.reward.open_weight * a.open
+            + a.bonus;
+        assert_eq!(a.total, expected);
+        assert_eq!(
+            (a.grasp, a.overspeed, a.pregrasp, a.pull),
+            (0.0, 0.0, 0.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn grasp_variant_pays_opening_only_while_grasping() {
+        let c = cfg(RewardVariant::Grasp);
+        let r = &c.reward;
+        let (s, f) = setup(0.25, 0.01);
+        let held = ContactReport {
+            left_on_handle: true,
+            right_on_handle: true,
+        };
+        let hooked = ContactReport {
+            left_on_handle: true,
+            right_on_handle: false,
+        };
+        let g = compute_reward(&s, &f, &held, 0.0, &c);
+        let h = compute_reward(&s, &f, &hooked, 0.0, &c);
+        assert_eq!((g.grasp, h.grasp), (1.0, 0.0));
+        let reach = r.dist_weight * h.dist + r.rot_weight * h.rot + h.pregrasp;
+        assert!(h.pregrasp > r.reach_weight * 0.9 + r.straddle_weight * 0.9);
+        assert!((h.total - reach).abs() < 1e-12, "hooking earns no opening");
+        let open = r.grasp_weight + r.open_weight * g.open + g.bonus;
+        assert!((g.total - reach - open).abs() < 1e-12);
+        // Closing straddling fingers near the bar pays; far away open fingers pay.
+        let (s_open, _) = setup(0.0, 0.04);
+        let (s_closed, f0) = setup(0.0, 0.01);
+        let none = ContactReport::default();
+        let near_open = compute_reward(&s_open, &f0, &none, 0.0, &c);
+        let near_closed = compute_reward(&s_closed, &f0, &none, 0.0, &c);
+        assert!(near_closed.pregrasp > near_open.pregrasp);
+        let mut far = f0;
+        far.robot_grasp += Vector3::new(0.3, 0.0, 0.0);
+        let far_open = compute_reward(&s_open, &far, &none, 0.0, &c);
+        let far_closed = compute_reward(&s_closed, &far, &none, 0.0, &c);
+        assert!(far_open.pregrasp > far_closed.pregrasp);
+        // Moving the drawer pays while grasping and costs while not.
+        let mut moving = s;
+        moving.drawer_velocity = 0.5;
+        let gm = compute_reward(&moving, &f, &held, 0.0, &c);
+        let hm = compute_reward(&moving, &f, &hooked, 0.0, &c);
+        assert!((gm.total - g.total - 0.5 * r.grasped_pull_weight).abs() < 1e-12);
+        assert!((h.total - hm.total - 0.5 * r.ungrasped_pull_penalty).abs() < 1e-12);
+        // Speed above the comfort speed costs.
+        let fast = compute_reward(&s, &f, &held, r.ee_speed_comfort_mps + 1.0, &c);
+        assert!((g.total - fast.total - r.ee_speed_penalty).abs() < 1e-9);
     }
 }
