@@ -12,6 +12,8 @@
 //! - [`faults`]: `InjectFault` requests checked where they arrive.
 //! - [`names`], [`panda_sim`]: the system's topic names and the simulator's
 //!   parameter table.
+//! - [`sim`]: what the `/panda_sim` node does (physics, drivers, commands,
+//!   watchdog, services, messages), testable without DDS.
 //!
 //! # Pitfalls of ros2-client 0.12 these adapters take care of
 //! - `Context::new()` ignores `ROS_DOMAIN_ID` (always domain 0).
@@ -42,6 +44,7 @@ pub mod params;
 pub mod qos;
 pub mod shared;
 pub mod shutdown;
+pub mod sim;
 
 pub use clock::{ClockPublisher, SimClock};
 pub use diagnostics::{DiagnosticsBuilder, Level};

@@ -20,6 +20,9 @@ pub mod panda_sim {
     pub const COMMANDS: &str = "/panda_sim/commands";
     /// `ftc_interfaces/EpisodeStatus` out, every policy step.
     pub const EPISODE_STATUS: &str = "/panda_sim/episode_status";
+    /// `sensor_msgs/JointState` out, every policy step: the drawer's
+    /// prismatic joint (`drawer_top_joint`, m and m/s; no effort).
+    pub const DRAWER_STATE: &str = "/panda_sim/drawer_state";
     /// `ftc_interfaces/srv/InjectFault`.
     pub const INJECT_FAULT: &str = "/panda_sim/inject_fault";
     /// `std_srvs/srv/Trigger`: clear every fault.
@@ -30,14 +33,20 @@ pub mod panda_sim {
     pub const LOAD_SCENARIO: &str = "/panda_sim/load_scenario";
 }
 
-/// Endpoints of the policy controller node.
-pub mod controller {
+/// Endpoints of the `/ppo_policy` node (the learned fault-tolerant controller).
+pub mod ppo_policy {
     /// Node name.
-    pub const NODE: &str = "ftc_controller";
+    pub const NODE: &str = "ppo_policy";
     /// `ftc_interfaces/ActivePolicy` out, latched.
-    pub const ACTIVE_POLICY: &str = "/ftc_controller/active_policy";
+    pub const ACTIVE_POLICY: &str = "/ppo_policy/active_policy";
     /// `ftc_interfaces/srv/SwapPolicy`.
-    pub const SWAP_POLICY: &str = "/ftc_controller/swap_policy";
+    pub const SWAP_POLICY: &str = "/ppo_policy/swap_policy";
+}
+
+/// Endpoints of the `/ik_baseline` node (the paper's IK controller).
+pub mod ik_baseline {
+    /// Node name.
+    pub const NODE: &str = "ik_baseline";
 }
 
 /// `ftc_interfaces/TrainingProgress`, from a training run.

@@ -1,0 +1,361 @@
+//! `/panda_sim`: the simulated Franka Panda (physics and its nine joint
+//! drivers) in front of the cabinet, as a ROS 2 node.
+//!
+//! Out, every step, in this order: `/clock`, `/panda_sim/drawer_state`
+//! (`sensor_msgs/JointState`, `drawer_top_joint`), `/panda_sim/episode_status`
+//! (`ftc_interfaces/EpisodeStatus`), and `/joint_states` last (controllers
+//! trigger on it and may use the others' latest values). `/diagnostics`: one
+//! status per joint driver (OK, or ERROR with the active fault), one for the
+//! command input (WARN with the reason after a rejected command or while the
+//! watchdog holds) and one for the episode; every 100 ms and at once on
+//! events.
+//!
+//! In: `/panda_sim/commands` (`std_msgs/Float64MultiArray`, 9 position
+//! targets in `/joint_states` order). Services under `/panda_sim/`:
+//! `inject_fault`, `clear_faults`, `load_scenario`, `reset_episode`.
+//! Parameters: `control_rate_hz`, `stepping_mode`, `scenario`, `seed`,
+//! `watchdog_timeout_s` (`panda_sim --help` lists them).
+//!
+//! Stepping: `realtime` steps every 1/`control_rate_hz` s of wall-clock time
+//! with the latest command (each step is one control period of the task,
+//! 1/60 s of simulated time, so a rate other than 60 Hz runs the simulation
+//! faster or slower than the wall clock); `lockstep` takes exactly one step
+//! per command received and publishes, publishes the initial state at start
+//! and after each reset, and re-publishes the current state every 0.5 s
+//! while no command comes (without stepping).
+//!
+//! ```text
+//! ROS_DISTRO=jazzy ROS_DOMAIN_ID=7 cargo run --release -p ftc-nodes --bin panda_sim -- \
+//!     --ros-args -p stepping_mode:=lockstep -p scenario:=permanent
+//! ```
+
+use std::{
+    sync::Arc,
+    time::{Duration, Instant},
+};
+
+use anyhow::{bail, Context as _};
+use ftc_core::config::TaskConfig;
+use ftc_nodes::{
+    msgs::{
+        ftc_interfaces::{EpisodeStatus, InjectFault, LoadScenario, ResetEpisode},
+        sensor_msgs::JointState,
+        std_srvs::Trigger,
+    },
+    names::{self, panda_sim as endpoints},
+    panda_sim::{self as param, parameters},
+    qos,
+    ros2_client::{NodeOptions, ParameterValue, Subscription},
+    serve_pending,
+    sim::{CommandOutcome, JointCommand, PandaSim, SimSettings, SteppingMode},
+    ClockPublisher, Params, RosArgs, RosNode, RosPublisher, ShutdownFlag,
+};
+
+/// Longest wait without looking at services, parameters and the shutdown flag.
+const POLL: Duration = Duration::from_millis(10);
+/// Lockstep: re-publish the state this often while no command comes.
+const REPUBLISH: Duration = Duration::from_millis(500);
+/// `/diagnostics` at least this often.
+const DIAGNOSTICS_PERIOD: Duration = Duration::from_millis(100);
+/// Most commands handled in one pass of the loop.
+const MAX_COMMANDS_PER_PASS: usize = 64;
+/// A pass of the loop slower than this is logged (it should take at most
+/// [`POLL`] plus a few steps).
+const SLOW_PASS: Duration = Duration::from_millis(100);
+
+fn main() -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let (own_args, ros_args) = RosArgs::from_process()?;
+    let table = parameters();
+    match own_args.get(1).map(String::as_str) {
+        None => {}
+        Some("-h" | "--help") => {
+            println!(
+                "panda_sim: the simulated Panda as a ROS 2 node.\n\n\
+                 Usage: panda_sim [--ros-args -p NAME:=VALUE ...]\n\nParameters:\n{}",
+                table.help()
+            );
+            return Ok(());
+        }
+        Some(_) => bail!(
+            "unexpected arguments {:?}; use --ros-args -p NAME:=VALUE (see --help)",
+            &own_args[1..]
+        ),
+    }
+    let (options, params) = table.install(NodeOptions::new(), &ros_args.parameters)?;
+    let settings = settings(&params)?;
+
+    let cfg = Arc::new(TaskConfig::shipped().context("loading the task (assets/task.yaml)")?);
+    let mut sim = PandaSim::new(cfg, &settings).with_context(|| {
+        format!(
+            "starting the simulation with scenario {:?}",
+            settings.scenario
+        )
+    })?;
+
+    let mut node =
+        RosNode::from_env("/", endpoints::NODE, &ros_args, options).context("creating the node")?;
+    let mut out = Outputs {
+        clock: ClockPublisher::new(&mut node)?,
+        drawer: node.publisher(endpoints::DRAWER_STATE, &qos::realtime_topic())?,
+        status: node.publisher(endpoints::EPISODE_STATUS, &qos::realtime_topic())?,
+        joints: node.publisher(names::JOINT_STATES, &qos::realtime_topic())?,
+        diagnostics: node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
+        last_state: Instant::now(),
+        last_diagnostics: Instant::now(),
+    };
+    let commands = node.subscription::<JointCommand>(endpoints::COMMANDS, &qos::topic_default())?;
+    let inject = node.server::<InjectFault>(endpoints::INJECT_FAULT)?;
+    let clear = node.server::<Trigger>(endpoints::CLEAR_FAULTS)?;
+    let load = node.server::<LoadScenario>(endpoints::LOAD_SCENARIO)?;
+    let reset = node.server::<ResetEpisode>(endpoints::RESET_EPISODE)?;
+    node.start_spinner()?;
+    let shutdown = ShutdownFlag::install()?;
+
+    let mut period = Duration::from_secs_f64(1.0 / settings.control_rate_hz);
+    println!(
+        "panda_sim ready: {} on domain {}, {} at {} Hz, scenario {:?}, seed {}",
+        node.fully_qualified_name(),
+        node.domain_id(),
+        settings.mode.as_str(),
+        settings.control_rate_hz,
+        settings.scenario,
+        settings.seed
+    );
+
+    // The initial state, once, so a lockstep controller can answer.
+    out.state(&mut sim);
+    out.diagnostics(&mut sim, Instant::now());
+    let mut next_tick = Instant::now() + period;
+    let mut steps = 0_u64;
+    let mut overruns = 0_u64;
+    while !shutdown.requested() {
+        let pass_start = Instant::now();
+        // Parameters and services: between steps, never inside one.
+        let mut announce = false;
+        for (name, value) in params.take_changes() {
+            announce |= apply_parameter(&mut sim, &name, &value, &mut period, &mut next_tick);
+        }
+        serve_pending(&inject, |req| sim.inject_fault(&req));
+        serve_pending(&clear, |_| sim.clear_faults());
+        serve_pending(&load, |req| sim.load_scenario(&req));
+        serve_pending(&reset, |req| {
+            let resp = sim.reset_episode(&req);
+            announce |= resp.success;
+            resp
+        });
+        if announce {
+            out.state(&mut sim);
+        }
+
+        // Wait for a command, the next tick or the next look around.
+        let now = Instant::now();
+        let deadline = match sim.mode() {
+            SteppingMode::Realtime => next_tick.min(now + POLL),
+            SteppingMode::Lockstep => (out.last_state + REPUBLISH).min(now + POLL),
+        };
+        let mut first = wait_for_command(&commands, deadline);
+        for _ in 0..MAX_COMMANDS_PER_PASS {
+            let received = match first.take() {
+                Some(r) => r,
+                None => match commands.take() {
+                    Ok(Some((cmd, _))) => Ok(cmd),
+                    Ok(None) => break,
+                    Err(e) => Err(e.to_string()),
+                },
+            };
+            let now = Instant::now();
+            let undecodable = received.is_err();
+            match received {
+                Ok(cmd) => {
+                    if let CommandOutcome::Rejected(e) = sim.on_command(&cmd, now) {
+                        let (_, rejected) = sim.command_counts();
+                        if rejected <= 3 || rejected.is_multiple_of(100) {
+                            log::warn!("command rejected ({rejected} so far): {e}");
+                        }
+                    }
+                }
+                Err(e) => {
+                    log::warn!("undecodable command: {e}");
+                    sim.on_undecodable_command(&e, now);
+                }
+            }
+            if sim.mode() == SteppingMode::Lockstep {
+                // One step per command; a rejected one steps with the
+                // previous targets, so the controller's loop goes on.
+                sim.step_lockstep();
+                steps += 1;
+                out.state(&mut sim);
+            }
+            if undecodable {
+                break; // read on in the next pass
+            }
+        }
+
+        let now = Instant::now();
+        match sim.mode() {
+            SteppingMode::Realtime if now >= next_tick => {
+                sim.step_realtime(now);
+                steps += 1;
+                out.state(&mut sim);
+                next_tick += period;
+                if next_tick + period < now {
+                    // More than a period behind: skip ahead, do not catch up.
+                    overruns += 1;
+                    next_tick = now + period;
+                }
+            }
+            SteppingMode::Lockstep if now >= out.last_state + REPUBLISH => out.state(&mut sim),
+            _ => {}
+        }
+        if sim.take_events() || now >= out.last_diagnostics + DIAGNOSTICS_PERIOD {
+            out.diagnostics(&mut sim, now);
+        }
+        let pass = pass_start.elapsed();
+        if pass > SLOW_PASS {
+            log::warn!(
+                "a pass of the loop took {:.1} ms (waits included: up to {} ms)",
+                pass.as_secs_f64() * 1e3,
+                POLL.as_millis()
+            );
+        }
+    }
+    let (received, rejected) = sim.command_counts();
+    let (p50, max) = sim.latency().p50_max_ms();
+    println!(
+        "panda_sim stopping after {steps} steps ({overruns} overruns), {received} commands \
+         accepted, {rejected} rejected; sense->act p50 {p50:.3} ms, max {max:.3} ms"
+    );
+    // Every entity goes before the node and its context, so DDS removes
+    // them cleanly and the node leaves the graph at once.
+    drop((out, commands, inject, clear, load, reset));
+    node.shutdown();
+    Ok(())
+}
+
+/// The publishers, and when they last published.
+struct Outputs {
+    clock: ClockPublisher,
+    drawer: RosPublisher<JointState>,
+    status: RosPublisher<EpisodeStatus>,
+    joints: RosPublisher<JointState>,
+    diagnostics: RosPublisher<ftc_nodes::msgs::diagnostic_msgs::DiagnosticArray>,
+    last_state: Instant,
+    last_diagnostics: Instant,
+}
+
+impl Outputs {
+    /// The state of this step: clock, drawer, episode status, and the joint
+    /// states last.
+    fn state(&mut self, sim: &mut PandaSim) {
+        let results = [
+            self.clock.publish(sim.clock().now()),
+            self.drawer.publish(sim.drawer_state()),
+            self.status.publish(sim.episode_status()),
+            self.joints.publish(sim.joint_states()),
+        ];
+        let now = Instant::now();
+        sim.state_published(now);
+        self.last_state = now;
+        for r in results {
+            if let Err(e) = r {
+                log::warn!("{e}");
+            }
+        }
+    }
+
+    fn diagnostics(&mut self, sim: &mut PandaSim, now: Instant) {
+        sim.update_diagnostics(now);
+        if let Err(e) = self.diagnostics.publish(sim.diagnostics().buffer()) {
+            log::warn!("{e}");
+        }
+        self.last_diagnostics = now;
+    }
+}
+
+/// The next command, if one arrives before `deadline`.
+fn wait_for_command(
+    commands: &Subscription<JointCommand>,
+    deadline: Instant,
+) -> Option<Result<JointCommand, String>> {
+    if deadline <= Instant::now() {
+        return None;
+    }
+    smol::block_on(smol::future::or(
+        async {
+            Some(
+                commands
+                    .async_take()
+                    .await
+                    .map(|(cmd, _)| cmd)
+                    .map_err(|e| e.to_string()),
+            )
+        },
+        async {
+            smol::Timer::at(deadline).await;
+            None
+        },
+    ))
+}
+
+/// The start-up settings from the parameters.
+fn settings(params: &Params) -> anyhow::Result<SimSettings> {
+    let mode = params.string(param::STEPPING_MODE).unwrap_or_default();
+    Ok(SimSettings {
+        scenario: params.string(param::SCENARIO).unwrap_or_default(),
+        seed: params.i64(param::SEED).unwrap_or(0).max(0) as u64,
+        mode: SteppingMode::parse(&mode)
+            .with_context(|| format!("stepping_mode {mode:?} is not realtime or lockstep"))?,
+        watchdog_timeout: Duration::from_secs_f64(
+            params.f64(param::WATCHDOG_TIMEOUT_S).unwrap_or(0.5),
+        ),
+        control_rate_hz: params.f64(param::CONTROL_RATE_HZ).unwrap_or(60.0),
+    })
+}
+
+/// Applies an accepted parameter change (the table has checked its value).
+/// Returns whether the state should be published at once (a new episode or
+/// a switch to lockstep).
+fn apply_parameter(
+    sim: &mut PandaSim,
+    name: &str,
+    value: &ParameterValue,
+    period: &mut Duration,
+    next_tick: &mut Instant,
+) -> bool {
+    log::info!("parameter {name} = {value:?}");
+    match (name, value) {
+        (param::CONTROL_RATE_HZ, ParameterValue::Double(hz)) => {
+            // At once: the next tick comes one new period after the last one.
+            let new = Duration::from_secs_f64(1.0 / hz);
+            *next_tick = next_tick.checked_sub(*period).unwrap_or(*next_tick) + new;
+            *period = new;
+            sim.set_control_rate(*hz);
+            false
+        }
+        (param::STEPPING_MODE, ParameterValue::String(s)) => match SteppingMode::parse(s) {
+            Some(mode) => {
+                sim.set_mode(mode);
+                *next_tick = Instant::now() + *period;
+                mode == SteppingMode::Lockstep
+            }
+            None => false,
+        },
+        (param::SCENARIO, ParameterValue::String(s)) => {
+            if let Err(e) = sim.set_scenario_param(s) {
+                log::error!("scenario parameter {s:?} not loaded: {e}");
+            }
+            false
+        }
+        (param::SEED, ParameterValue::Integer(seed)) => {
+            // A new seed starts a new episode with it, as reset_episode does.
+            sim.reset((*seed).max(0) as u64);
+            true
+        }
+        (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {
+            sim.set_watchdog_timeout(Duration::from_secs_f64(*s));
+            false
+        }
+        _ => false,
+    }
+}

@@ -1,0 +1,485 @@
+"""The /panda_sim node against rclpy as an independent client.
+
+Each test starts ``nodes/src/bin/panda_sim.rs`` on a ROS domain of its own (see ros_harness.py)
+and checks one behaviour from the outside: the graph (names and types as ``ros2 topic list -t``
+shows them), /joint_states at the configured rate, commands moving the arm, faults through the
+service, malformed commands, the watchdog, parameters, and bit-identical lockstep replays.
+
+Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build (the physics is slow in debug).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from pathlib import Path
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+from ros_harness import Probe, RustNodeLauncher, Target
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+try:
+    from ftc_interfaces.msg import EpisodeStatus
+    from ftc_interfaces.srv import InjectFault, LoadScenario, ResetEpisode
+except ImportError:  # interface package not built into this venv
+    pytest.skip(
+        "ftc_interfaces not built: run scripts/build-interfaces.sh",
+        allow_module_level=True,
+    )
+
+SIM = Target("ftc-nodes", "panda_sim")
+NODE = "panda_sim"
+JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
+    "panda_finger_joint1",
+    "panda_finger_joint2",
+]
+# The task's control period: every step advances simulated time by 1/60 s.
+DT_NS = 1e9 / 60.0
+
+
+def start(rust_node: RustNodeLauncher, *params: str):
+    args = ["--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    return rust_node(SIM, NODE, args=args if params else [])
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+
+
+class Listener:
+    """Keeps the latest messages of a topic (and all of them, for a test's length)."""
+
+    def __init__(self, probe: Probe, msg_type, topic: str) -> None:
+        self.msgs: list = []
+        self.sub = probe.node.create_subscription(msg_type, topic, self.msgs.append, 10)
+        self.probe = probe
+
+    @property
+    def last(self):
+        return self.msgs[-1] if self.msgs else None
+
+    def wait_matched(self) -> None:
+        assert self.probe.spin_until(lambda: self.sub.get_publisher_count() > 0, 10.0)
+
+
+class Commander:
+    """Publishes joint targets on /panda_sim/commands."""
+
+    def __init__(self, probe: Probe) -> None:
+        self.probe = probe
+        self.pub = probe.node.create_publisher(
+            Float64MultiArray, "/panda_sim/commands", 10
+        )
+        assert probe.spin_until(lambda: self.pub.get_subscription_count() > 0, 10.0)
+
+    def send(self, values) -> None:
+        self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
+
+    def stream(self, values, seconds: float, hz: float = 60.0) -> None:
+        """Sends ``values`` at ``hz`` for ``seconds``, spinning in between."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.send(values)
+            self.probe.spin_for(1.0 / hz)
+
+
+def diag_status(diag: DiagnosticArray | None, name: str) -> DiagnosticStatus | None:
+    if diag is None:
+        return None
+    return next((s for s in diag.status if s.name == name), None)
+
+
+def wait_diag(probe: Probe, diags: Listener, name: str, pred, timeout: float = 5.0):
+    """The first status ``name`` on /diagnostics (from now on) for which ``pred`` holds."""
+    start = len(diags.msgs)
+
+    def found():
+        return next(
+            (
+                s
+                for d in diags.msgs[start:]
+                if (s := diag_status(d, name)) is not None and pred(s)
+            ),
+            None,
+        )
+
+    probe.spin_until(lambda: found() is not None, timeout)
+    return found()
+
+
+def set_param(probe: Probe, name: str, value: ParameterValue):
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
+    return probe.call(SetParameters, f"/{NODE}/set_parameters", req).results[0]
+
+
+def get_param(probe: Probe, name: str) -> ParameterValue:
+    req = GetParameters.Request(names=[name])
+    return probe.call(GetParameters, f"/{NODE}/get_parameters", req).values[0]
+
+
+def double(v: float) -> ParameterValue:
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+
+
+def string(v: str) -> ParameterValue:
+    return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
+
+
+def test_graph_rate_and_messages(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    start(rust_node)
+    topics = {
+        "/joint_states": "sensor_msgs/msg/JointState",
+        "/panda_sim/drawer_state": "sensor_msgs/msg/JointState",
+        "/panda_sim/episode_status": "ftc_interfaces/msg/EpisodeStatus",
+        "/panda_sim/commands": "std_msgs/msg/Float64MultiArray",
+        "/clock": "rosgraph_msgs/msg/Clock",
+        "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+    }
+    services = {
+        "/panda_sim/inject_fault": "ftc_interfaces/srv/InjectFault",
+        "/panda_sim/clear_faults": "std_srvs/srv/Trigger",
+        "/panda_sim/load_scenario": "ftc_interfaces/srv/LoadScenario",
+        "/panda_sim/reset_episode": "ftc_interfaces/srv/ResetEpisode",
+        "/panda_sim/get_parameters": "rcl_interfaces/srv/GetParameters",
+    }
+
+    def graph_complete() -> bool:
+        t, s = probe.topic_types(), probe.service_types()
+        return all(v in t.get(k, []) for k, v in topics.items()) and all(
+            v in s.get(k, []) for k, v in services.items()
+        )
+
+    assert probe.spin_until(graph_complete, 10.0), (
+        probe.topic_types(),
+        probe.service_types(),
+    )
+    assert probe.has_node(NODE, "/")
+
+    window = 2.0
+    msgs = probe.collect(JointState, "/joint_states", window)
+    rate = len(msgs) / window
+    # 60 Hz nominal on a small shared machine: allow a wide margin.
+    assert 45.0 <= rate <= 66.0, rate
+    last = msgs[-1]
+    assert list(last.name) == JOINTS
+    assert len(last.position) == len(last.velocity) == len(last.effort) == 9
+    assert all(math.isfinite(v) for v in [*last.position, *last.velocity, *last.effort])
+    # Stamps are simulation time, one control period apart (no step is skipped at this rate).
+    steps = {round((b - a) / DT_NS) for a, b in itertools.pairwise(map(stamp_ns, msgs))}
+    assert steps == {1}, steps
+
+    drawer = probe.first(JointState, "/panda_sim/drawer_state")
+    assert drawer is not None and list(drawer.name) == ["drawer_top_joint"]
+    assert abs(drawer.position[0]) < 0.01
+
+    status = probe.first(EpisodeStatus, "/panda_sim/episode_status")
+    assert status is not None
+    assert (status.episode, status.scenario, status.seed, status.stepping_mode) == (
+        0,
+        "no_fault",
+        0,
+        "realtime",
+    )
+    assert status.step > 0 and not status.success and status.completion_time_s == -1.0
+    assert not status.held_by_watchdog and list(status.faults) == []
+
+    diag = probe.first(DiagnosticArray, "/diagnostics")
+    assert diag is not None
+    names = [s.name for s in diag.status]
+    assert names[:9] == [f"panda_sim: {j}" for j in JOINTS]
+    assert "panda_sim: commands" in names
+    assert all(s.level == DiagnosticStatus.OK for s in diag.status[:9])
+
+
+def test_a_command_moves_the_arm_and_malformed_ones_are_rejected(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    proc = start(rust_node, "watchdog_timeout_s:=0.5")
+    joints = Listener(probe, JointState, "/joint_states")
+    diags = Listener(probe, DiagnosticArray, "/diagnostics")
+    joints.wait_matched()
+    assert probe.spin_until(lambda: joints.last is not None, 5.0)
+    q0 = list(joints.last.position)
+    target = list(q0)
+    target[0] += 0.3  # panda_joint1
+    cmd = Commander(probe)
+    cmd.stream(target, 1.2)
+    q = joints.last.position
+    assert q[0] - q0[0] > 0.2, (q0[0], q[0])
+
+    # Wrong length, then NaN: each refused with a WARN naming the reason; the arm holds the
+    # previous targets and the node lives on.
+    cmd.send([0.0, 0.0, 0.0])
+    warn = wait_diag(
+        probe, diags, "panda_sim: commands", lambda s: s.level == DiagnosticStatus.WARN
+    )
+    assert warn is not None and "got 3" in warn.message, warn
+    nan = list(target)
+    nan[4] = float("nan")
+    cmd.send(nan)
+    warn = wait_diag(
+        probe, diags, "panda_sim: commands", lambda s: "not finite" in s.message
+    )
+    assert warn is not None and warn.level == DiagnosticStatus.WARN, warn
+    values = {kv.key: kv.value for kv in warn.values}
+    assert int(values["rejected"]) == 2 and int(values["received"]) > 30, values
+
+    cmd.stream(target, 0.3)
+    assert proc.alive()
+    q = joints.last.position
+    assert abs(q[0] - target[0]) < 0.05 and abs(q[4] - q0[4]) < 0.05, (q, target)
+    n = len(joints.msgs)
+    probe.spin_for(0.3)
+    assert len(joints.msgs) > n, "no /joint_states after the malformed commands"
+
+
+def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    start(rust_node, "watchdog_timeout_s:=0.5")
+    joints = Listener(probe, JointState, "/joint_states")
+    diags = Listener(probe, DiagnosticArray, "/diagnostics")
+    statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
+    joints.wait_matched()
+    req = InjectFault.Request
+    for bad, needle in [
+        (req(joint="elbow", model="locked", schedule="always"), "elbow"),
+        (req(joint="panda_joint3", model="frozen", schedule="always"), "frozen"),
+        (
+            req(joint="panda_joint3", model="weak", value=1.5, schedule="always"),
+            "[0, 1]",
+        ),
+        (req(joint="panda_joint3", model="locked", schedule="sometimes"), "sometimes"),
+    ]:
+        resp = probe.call(InjectFault, "/panda_sim/inject_fault", bad)
+        assert not resp.success and needle in resp.message, resp.message
+
+    ok = probe.call(
+        InjectFault,
+        "/panda_sim/inject_fault",
+        req(joint="panda_joint3", model="locked", schedule="always"),
+    )
+    assert ok.success and "panda_joint3" in ok.message, ok.message
+    assert probe.spin_until(lambda: joints.last is not None, 5.0)
+    q0 = list(joints.last.position)
+    target = list(q0)
+    target[0] += 0.3  # panda_joint1 moves ...
+    target[2] += 0.5  # ... panda_joint3 is locked and must not
+    cmd = Commander(probe)
+    cmd.stream(target, 1.2)
+    q = joints.last.position
+    assert q[0] - q0[0] > 0.2, (q0[0], q[0])
+    assert abs(q[2] - q0[2]) < 0.01, (q0[2], q[2])
+
+    err = wait_diag(probe, diags, "panda_sim: panda_joint3", lambda s: True)
+    assert err is not None and err.level == DiagnosticStatus.ERROR, err
+    assert err.message.startswith("locked at ") and " since t=" in err.message, (
+        err.message
+    )
+    assert (
+        diag_status(diags.last, "panda_sim: panda_joint1").level == DiagnosticStatus.OK
+    )
+    fault = statuses.last.faults[0]
+    assert (fault.joint, fault.model, fault.schedule, fault.active) == (
+        "panda_joint3",
+        "locked",
+        "always",
+        True,
+    )
+
+    cleared = probe.call(Trigger, "/panda_sim/clear_faults", Trigger.Request())
+    assert cleared.success, cleared.message
+    ok_again = wait_diag(
+        probe,
+        diags,
+        "panda_sim: panda_joint3",
+        lambda s: s.level == DiagnosticStatus.OK,
+    )
+    assert ok_again is not None
+    cmd.stream(target, 0.8)
+    assert joints.last.position[2] - q0[2] > 0.2
+
+
+def test_the_watchdog_holds_the_arm_until_commands_resume(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    start(rust_node, "watchdog_timeout_s:=0.1")
+    joints = Listener(probe, JointState, "/joint_states")
+    statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
+    diags = Listener(probe, DiagnosticArray, "/diagnostics")
+    joints.wait_matched()
+    assert probe.spin_until(
+        lambda: joints.last is not None and statuses.last is not None, 5.0
+    )
+    q0 = list(joints.last.position)
+    far = list(q0)
+    far[0] += 1.5  # panda_joint1: > 0.7 s away at its 2.175 rad/s limit
+    cmd = Commander(probe)
+    cmd.stream(far, 0.1)
+
+    assert probe.spin_until(lambda: statuses.last.held_by_watchdog, 4.0)
+    warn = wait_diag(
+        probe, diags, "panda_sim: commands", lambda s: "watchdog" in s.message
+    )
+    assert warn is not None and warn.level == DiagnosticStatus.WARN, warn
+    # Every drive holds the position it had when the watchdog tripped (the arm's PD drives,
+    # stiffness 80, damping 4, swing about it a little) and does not go on to the target.
+    tripped = joints.last.position[0]
+    n = len(joints.msgs)
+    probe.spin_for(1.0)
+    after = [m.position[0] for m in joints.msgs[n:]]
+    assert len(after) > 30
+    assert max(abs(q - tripped) for q in after) < 0.25, (
+        tripped,
+        min(after),
+        max(after),
+    )
+    assert far[0] - max(after) > 0.5, (q0[0], max(after), far[0])
+    assert statuses.last.held_by_watchdog
+    held = joints.last.position[0]
+
+    cmd.stream(far, 0.6)
+    assert not statuses.last.held_by_watchdog
+    assert joints.last.position[0] - held > 0.2
+
+
+def test_parameters_get_set_and_apply(
+    probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
+) -> None:
+    start(rust_node)
+    listed = probe.call(
+        ListParameters, f"/{NODE}/list_parameters", ListParameters.Request()
+    )
+    wanted = {
+        "control_rate_hz",
+        "stepping_mode",
+        "scenario",
+        "seed",
+        "watchdog_timeout_s",
+    }
+    assert wanted <= set(listed.result.names), listed.result.names
+    assert get_param(probe, "control_rate_hz").double_value == 60.0
+    assert get_param(probe, "stepping_mode").string_value == "realtime"
+    assert get_param(probe, "scenario").string_value == "no_fault"
+
+    # The rate applies at once.
+    assert set_param(probe, "control_rate_hz", double(120.0)).successful
+    probe.spin_for(0.2)
+    window = 1.5
+    fast = probe.collect(JointState, "/joint_states", window)
+    assert len(fast) / window >= 90.0, len(fast) / window
+    for name, value, needle in [
+        ("control_rate_hz", double(0.0), "[1, 1000]"),
+        ("stepping_mode", string("fast"), "lockstep"),
+        ("scenario", string(" "), "empty"),
+    ]:
+        result = set_param(probe, name, value)
+        assert not result.successful and needle in result.reason, result.reason
+
+    # The scenario applies from the next reset.
+    statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
+    assert set_param(probe, "scenario", string("permanent")).successful
+    probe.spin_for(0.3)
+    assert statuses.last.scenario == "no_fault" and list(statuses.last.faults) == []
+    resp = probe.call(
+        ResetEpisode, "/panda_sim/reset_episode", ResetEpisode.Request(seed=4)
+    )
+    assert resp.success, resp.message
+    assert probe.spin_until(lambda: statuses.last.episode == 1, 3.0)
+    last = statuses.last
+    assert (last.scenario, last.seed) == ("permanent", 4)
+    assert [(f.joint, f.model, f.value) for f in last.faults] == [
+        ("panda_joint3", "stuck_at", 0.0)
+    ]
+
+    # A scenario file with a bad entry is refused, naming the file and the line.
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        "name: bad\nfaults:\n  - joint: panda_joint3\n    model: { weak: 2.0 }\n"
+        "    schedule: always\n"
+    )
+    resp = probe.call(
+        LoadScenario,
+        "/panda_sim/load_scenario",
+        LoadScenario.Request(scenario=str(bad)),
+    )
+    assert not resp.success and f"{bad}:4:" in resp.message, resp.message
+
+
+def test_lockstep_replays_identically_after_a_reset(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    """Same seed, same commands: bit-identical /joint_states (reset via the service between)."""
+    start(rust_node, "stepping_mode:=lockstep")
+    steps = 60
+    cmd = Commander(probe)
+    seen: dict[str, object] = {"active": False, "after": -1, "run": [], "stamps": set()}
+    seen["start"] = None
+
+    def command_for(k: int) -> list[float]:
+        q = seen["start"]
+        return [q[i] + 0.2 * math.sin(0.05 * k * (i + 1)) for i in range(7)] + [
+            0.035,
+            0.035,
+        ]
+
+    def on_state(msg: JointState) -> None:
+        # Answer each new state of this run once (a re-published state has the same stamp).
+        t = stamp_ns(msg)
+        if not seen["active"] or t <= seen["after"] or t in seen["stamps"]:
+            return
+        seen["stamps"].add(t)
+        run = seen["run"]
+        if seen["start"] is None:
+            seen["start"] = list(msg.position)
+        run.append((tuple(msg.position), tuple(msg.velocity), tuple(msg.effort)))
+        if len(run) <= steps:
+            cmd.send(command_for(len(run) - 1))
+
+    newest = [-1]
+    sub = probe.node.create_subscription(
+        JointState,
+        "/joint_states",
+        lambda m: (newest.__setitem__(0, max(newest[0], stamp_ns(m))), on_state(m)),
+        10,
+    )
+    assert probe.spin_until(lambda: sub.get_publisher_count() > 0, 10.0)
+    # The state published at start (or re-published) tells where the clock is.
+    assert probe.spin_until(lambda: newest[0] >= 0, 5.0)
+
+    def run(seed: int):
+        seen.update(active=True, after=newest[0], run=[], stamps=set(), start=None)
+        t0 = time.monotonic()
+        resp = probe.call(
+            ResetEpisode, "/panda_sim/reset_episode", ResetEpisode.Request(seed=seed)
+        )
+        assert resp.success, resp.message
+        assert probe.spin_until(lambda: len(seen["run"]) == steps + 1, 20.0), len(
+            seen["run"]
+        )
+        return list(seen["run"]), time.monotonic() - t0
+
+    first, t_first = run(7)
+    second, t_second = run(7)
+    assert first == second
+    moved = max(abs(a - b) for a, b in zip(first[0][0], first[-1][0]))
+    assert moved > 0.05, moved
+    status = probe.first(EpisodeStatus, "/panda_sim/episode_status")
+    assert (
+        status is not None and status.stepping_mode == "lockstep" and status.seed == 7
+    )
+
+    diag = probe.first(DiagnosticArray, "/diagnostics")
+    cmds = {kv.key: kv.value for kv in diag_status(diag, "panda_sim: commands").values}
+    print(
+        f"lockstep: {steps} steps in {t_first:.2f} s and {t_second:.2f} s through rclpy; "
+        f"sense->act p50 {cmds['sense_to_act_p50_ms']} ms, max {cmds['sense_to_act_max_ms']} ms"
+    )
