@@ -4,6 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export ROS_DISTRO=jazzy
+# The ROS tests reuse the release build of `cargo test --release` below.
+export FTC_CARGO_PROFILE=release
 
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -- -D warnings
