@@ -18,6 +18,18 @@ pub struct PoseConfig {
     pub rpy: [f64; 3],
 }
 
+impl PoseConfig {
+    /// The pose as an isometry (rpy as in URDF: fixed-axis roll, pitch, yaw).
+    pub fn isometry(&self) -> nalgebra::Isometry3<f64> {
+        let [x, y, z] = self.xyz;
+        let [r, p, yaw] = self.rpy;
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(x, y, z),
+            nalgebra::UnitQuaternion::from_euler_angles(r, p, yaw),
+        )
+    }
+}
+
 /// Where things are and how the world behaves.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -40,8 +40,8 @@ impl DrawerTrajectory {
     /// cabinet URDF and the scene poses; `start` is the TCP's start pose.
     pub fn new(cfg: &TaskConfig, ik: &IkBaselineConfig, start: Isometry3<f64>) -> Result<Self> {
         let handle_world = drawer_grasp_world(cfg)?;
-        let base = pose(&cfg.scene.robot_base);
-        let cabinet = pose(&cfg.scene.cabinet_base);
+        let base = cfg.scene.robot_base.isometry();
+        let cabinet = cfg.scene.cabinet_base.isometry();
         let handle = base.inverse_transform_point(&handle_world.into());
         // Gripper forward (z) into the cabinet (cabinet −x), fingers closing
         // along the world vertical (y up), x completing the frame.
@@ -116,13 +116,6 @@ fn smooth(x: f64) -> f64 {
     x * x * (3.0 - 2.0 * x)
 }
 
-fn pose(p: &crate::config::PoseConfig) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
-        UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
-    )
-}
-
 /// The drawer grasp point of the closed drawer, in the world frame, m.
 pub fn drawer_grasp_world(cfg: &TaskConfig) -> Result<Vector3<f64>> {
     let path = cfg.cabinet_urdf_path();
@@ -136,7 +129,7 @@ pub fn drawer_grasp_world(cfg: &TaskConfig) -> Result<Vector3<f64>> {
             message: format!("no joint {:?}", cfg.drawer.joint),
         })?;
     let origin = urdf::pose_to_isometry(&joint.origin);
-    let p = pose(&cfg.scene.cabinet_base)
+    let p = cfg.scene.cabinet_base.isometry()
         * origin
         * nalgebra::Point3::from(Vector3::from(cfg.drawer.grasp_offset));
     Ok(p.coords)

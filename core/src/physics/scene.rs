@@ -131,7 +131,7 @@ impl PandaScene {
         world.integration_parameters.warmstart_coefficient = 0.0;
         world.integration_parameters.warmstart_joints = false;
 
-        let base = pose(&s.robot_base);
+        let base = s.robot_base.isometry();
         let arm_opts = BuildOptions {
             class: CollisionClass {
                 memberships: ARM_GROUP,
@@ -151,7 +151,7 @@ impl PandaScene {
         let cabinet = build_urdf(
             &mut world,
             &cabinet_urdf,
-            &pose(&s.cabinet_base),
+            &s.cabinet_base.isometry(),
             &cabinet_opts,
             &cabinet_path,
         )?;
@@ -507,13 +507,4 @@ impl PandaScene {
 fn coordinate(joint: &MultibodyJoint, revolute: bool) -> f64 {
     let c = joint.coords();
     (if revolute { c[3] } else { c[0] }) as f64
-}
-
-fn pose(p: &crate::config::PoseConfig) -> Isometry3<f64> {
-    let [x, y, z] = p.xyz;
-    let [r, pi, yaw] = p.rpy;
-    Isometry3::from_parts(
-        nalgebra::Translation3::new(x, y, z),
-        nalgebra::UnitQuaternion::from_euler_angles(r, pi, yaw),
-    )
 }

@@ -3,9 +3,9 @@
 //! joint), exactly what a ROS node sees on `/joint_states`. The simulation,
 //! the policy node and the trainer all observe through this one type.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Translation3, Vector3};
 
-use crate::config::{PoseConfig, TaskConfig};
+use crate::config::TaskConfig;
 use crate::driver::JointLimits;
 use crate::error::{CoreError, Result};
 use crate::kinematics::{ArmKinematics, JointVector, LinkId};
@@ -40,13 +40,6 @@ pub struct ObservationModel {
     grasp_offset_in_hand: Vector3<f64>,
     drawer_grasp_offset: Vector3<f64>,
     cfg: TaskConfig,
-}
-
-fn pose(p: &PoseConfig) -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
-        UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]),
-    )
 }
 
 fn slide(
@@ -84,7 +77,7 @@ impl ObservationModel {
         let cabinet = urdf::load(&cabinet_path)?;
         let (mut drawer, _) = slide(&cabinet, &cfg.drawer.joint, &cabinet_path)?;
         // The drawer joint hangs off the cabinet's root link, placed in the world.
-        drawer.origin = pose(&cfg.scene.cabinet_base) * drawer.origin;
+        drawer.origin = cfg.scene.cabinet_base.isometry() * drawer.origin;
         let mut limits = [JointLimits {
             lower: 0.0,
             upper: 0.0,
@@ -102,7 +95,7 @@ impl ObservationModel {
         }
         Ok(Self {
             hand,
-            base: pose(&cfg.scene.robot_base),
+            base: cfg.scene.robot_base.isometry(),
             fingers: [left, right],
             drawer,
             limits,
