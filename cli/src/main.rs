@@ -1,15 +1,24 @@
-//! `ftc`: run the drawer task headless, evaluate controllers, show the demo.
+//! `ftc`: run the drawer task headless, evaluate controllers, launch the
+//! ROS 2 graph, show the demo.
+//!
+//! Exit status: 0 success (drawer opened), 1 drawer not opened, 2 error,
+//! 130 interrupted (Ctrl-C during `launch` / `demo`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use ftc_core::config::TaskConfig;
 use ftc_core::controller::{run_episode, Controller, IkBaseline, IkBaselineConfig, IkMode};
 use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::eval;
 use ftc_core::fault::{Scenario, PAPER_SCENARIOS};
+use ftc_nodes::launch::{
+    self, ControllerChoice, DomainChoice, LaunchOptions, LaunchReport, Outcome, Stepping,
+};
+use ftc_nodes::ShutdownFlag;
 
 #[derive(Parser)]
 #[command(
@@ -29,7 +38,7 @@ struct Cli {
 enum Command {
     /// Runs one headless episode and prints its outcome.
     Episode {
-        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle
+        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a policy file (*.onnx)
         #[arg(long, default_value = "ik")]
         controller: String,
         /// A scenario name from assets/scenarios or a scenario file.
@@ -41,7 +50,7 @@ enum Command {
     },
     /// Evaluates a controller over fault scenarios (the paper's table).
     Eval {
-        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle
+        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a policy file (*.onnx)
         #[arg(long, default_value = "ik")]
         controller: String,
         /// `paper` (the five scenarios of the paper) or a comma-separated list of names/files.
@@ -63,13 +72,77 @@ enum Command {
         #[arg(long)]
         md: Option<PathBuf>,
     },
-    /// The paper's finding, headless: the IK opens the drawer, fails with
-    /// panda_joint3 stuck, and the fault-aware IK under the same fault.
+    /// The fault campaign: random fault schedules under random actions;
+    /// checks NaN, joint and speed limits and clean episode ends.
+    Campaign {
+        /// Episodes (each with 1–3 random faults).
+        #[arg(long, default_value_t = 10_000)]
+        episodes: usize,
+        /// Base seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Runs one episode over the ROS 2 graph: the simulator (panda_sim) and
+    /// the controller node as separate processes, found next to `ftc`.
+    /// Shows a live status line; exits 0 if the drawer opened, 1 if not,
+    /// 2 on an error, 130 on Ctrl-C.
+    Launch {
+        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle
+        #[arg(long, default_value = "ik")]
+        controller: String,
+        /// A scenario name from assets/scenarios or a scenario file.
+        #[arg(long, default_value = "no_fault")]
+        scenario: String,
+        /// Reset seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// realtime: the simulator steps at 60 Hz on the wall clock;
+        /// lockstep: one step per command (as fast as the graph goes, and
+        /// the same episode as `ftc episode` for the same seed).
+        #[arg(long, value_enum, default_value_t = SteppingArg::Realtime)]
+        stepping: SteppingArg,
+        /// DDS domain (default: ROS_DOMAIN_ID if set, else a free one).
+        #[arg(long)]
+        domain_id: Option<u16>,
+        /// Where the node binaries are (default: FTC_BIN_DIR, else beside `ftc`).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
+        /// Keep the nodes' stdout/stderr here (default: a temporary directory,
+        /// removed after a clean run).
+        #[arg(long)]
+        log_dir: Option<PathBuf>,
+    },
+    /// The paper's finding over the ROS 2 graph, in three acts (each a
+    /// lockstep `launch` on its own domain): the paper's IK opens the
+    /// drawer; the same IK fails with panda_joint3 stuck at 0 rad; the
+    /// fault-aware IK opens it under the same fault.
     Demo {
         /// Reset seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// The headless in-process version (no ROS, no node binaries).
+        #[arg(long)]
+        in_process: bool,
+        /// Where the node binaries are (default: FTC_BIN_DIR, else beside `ftc`).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
     },
+}
+
+/// `--stepping` of `ftc launch`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum SteppingArg {
+    Realtime,
+    Lockstep,
+}
+
+impl From<SteppingArg> for Stepping {
+    fn from(s: SteppingArg) -> Self {
+        match s {
+            SteppingArg::Realtime => Stepping::Realtime,
+            SteppingArg::Lockstep => Stepping::Lockstep,
+        }
+    }
 }
 
 fn task(path: &Option<PathBuf>) -> Result<Arc<TaskConfig>> {
@@ -89,12 +162,29 @@ fn scenario(cfg: &TaskConfig, name: &str) -> Result<Scenario> {
     Ok(s)
 }
 
+/// A controller by name: an IK mode, or a trained policy file (`*.onnx`).
 fn controller(cfg: &Arc<TaskConfig>, name: &str) -> Result<(Box<dyn Controller>, bool)> {
+    if name.ends_with(".onnx") {
+        return Ok((Box::new(policy_controller(cfg, name)?), false));
+    }
     let mode = IkMode::from_name(name).with_context(|| {
-        format!("controller {name:?}: ONNX policies run through the policy node (not built yet); use an IK mode")
+        format!("controller {name:?}: expected an IK mode or a policy file (*.onnx)")
     })?;
     let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
     Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
+}
+
+/// The policy at `path`, checked against the task `cfg` and its task file's
+/// version (the FNV-1a-64 of the file the trainer hashed).
+fn policy_controller(cfg: &Arc<TaskConfig>, path: &str) -> Result<ftc_policy::PolicyController> {
+    // TaskConfig does not record which file it was read from; until it does,
+    // the task file is taken from the same command line `cfg` came from.
+    let task_file = Cli::parse()
+        .task
+        .unwrap_or_else(|| ftc_core::assets::asset("task.yaml"));
+    let version = ftc_policy::task_version_of_file(&task_file)?;
+    let policy = ftc_policy::OnnxPolicy::load(path, cfg, &version)?;
+    Ok(ftc_policy::PolicyController::new(policy, Arc::clone(cfg))?)
 }
 
 fn episode(
@@ -121,7 +211,21 @@ fn describe(s: &ftc_core::task::EpisodeStats) -> String {
     }
 }
 
-fn main() -> Result<()> {
+fn main() -> ExitCode {
+    match run() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("ftc: error: {e:#}");
+            ExitCode::from(launch::EXIT_ERROR as u8)
+        }
+    }
+}
+
+fn exit_code(code: i32) -> ExitCode {
+    ExitCode::from(u8::try_from(code).unwrap_or(launch::EXIT_ERROR as u8))
+}
+
+fn run() -> Result<ExitCode> {
     let cli = Cli::parse();
     let cfg = task(&cli.task)?;
     match cli.command {
@@ -133,7 +237,7 @@ fn main() -> Result<()> {
             let s = episode(&cfg, &controller, &scenario, seed)?;
             println!("{controller} / {scenario} / seed {seed}: {}", describe(&s));
             if !s.success {
-                std::process::exit(1);
+                return Ok(ExitCode::from(1));
             }
         }
         Command::Eval {
@@ -158,7 +262,27 @@ fn main() -> Result<()> {
             };
             let (_, oracle) = controller(&cfg, &name)?;
             let started = std::time::Instant::now();
+            // A policy is loaded and checked once; each worker gets a clone
+            // (shared optimised plan, its own run state).
+            let policy = if name.ends_with(".onnx") {
+                let p = policy_controller(&cfg, &name)?;
+                let pol = p.policy();
+                eprintln!(
+                    "policy {}: sha256 {}, loaded, checked and optimised in {:.1} ms, trained with {}",
+                    pol.path().display(),
+                    pol.sha256(),
+                    pol.load_time().as_secs_f64() * 1e3,
+                    pol.contract().trained_with
+                );
+                Some(std::sync::Mutex::new(p))
+            } else {
+                None
+            };
             let make = || -> ftc_core::error::Result<Box<dyn Controller>> {
+                if let Some(p) = &policy {
+                    let p = p.lock().unwrap_or_else(|e| e.into_inner());
+                    return Ok(Box::new(p.clone()));
+                }
                 let mode = IkMode::from_name(&name)?;
                 Ok(Box::new(IkBaseline::new(
                     mode,
@@ -188,7 +312,56 @@ fn main() -> Result<()> {
                 std::fs::write(&p, table).with_context(|| format!("writing {}", p.display()))?;
             }
         }
-        Command::Demo { seed } => {
+        Command::Campaign { episodes, seed } => {
+            let started = std::time::Instant::now();
+            let r = ftc_core::campaign::run_campaign(&cfg, episodes, seed)?;
+            println!("{}", serde_json::to_string_pretty(&r)?);
+            println!(
+                "{} episodes, {} steps in {:.1} s",
+                r.episodes,
+                r.steps,
+                started.elapsed().as_secs_f64()
+            );
+            if !r.passed() {
+                bail!("the fault campaign found violations");
+            }
+        }
+        Command::Launch {
+            controller,
+            scenario,
+            seed,
+            stepping,
+            domain_id,
+            bin_dir,
+            log_dir,
+        } => {
+            if cli.task.is_some() {
+                bail!("--task is not supported by launch: the nodes run the shipped task");
+            }
+            let controller_choice = ControllerChoice::parse(&controller)?;
+            let scenario_param = scenario_for_nodes(&cfg, &scenario)?;
+            let bin_dir = node_bin_dir(bin_dir)?;
+            launch::check_binaries(&bin_dir, &controller_choice)
+                .context("ftc launch runs the node binaries")?;
+            let mut opts = LaunchOptions::new(bin_dir, controller_choice, &scenario_param, seed);
+            opts.stepping = stepping.into();
+            opts.domain = domain_id.map_or(DomainChoice::FromEnv, DomainChoice::Fixed);
+            opts.episode_steps = cfg.timing.episode_steps;
+            opts.log_dir = log_dir;
+            let shutdown = ShutdownFlag::install()?;
+            let report = launch::launch(&opts, &shutdown)?;
+            println!(
+                "{controller} / {scenario} / seed {seed}: {}\n   {}",
+                describe_graph(&report),
+                graph_summary(&report, opts.stepping)
+            );
+            return Ok(exit_code(report.outcome.exit_code()));
+        }
+        Command::Demo {
+            seed,
+            in_process: true,
+            ..
+        } => {
             println!("ftc demo: a Franka Panda must open a drawer (FACTS: success = drawer open > 0.37 m within 8.3 s).\n");
             let acts = [
                 ("1. The paper's IK (trajectory solved with the nominal model, played open loop), no fault", "ik", "no_fault"),
@@ -205,6 +378,133 @@ fn main() -> Result<()> {
                 bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
             }
         }
+        Command::Demo {
+            seed,
+            in_process: false,
+            bin_dir,
+        } => {
+            if cli.task.is_some() {
+                bail!("--task is not supported by the graph demo: the nodes run the shipped task (try --in-process)");
+            }
+            return demo_graph(&cfg, seed, bin_dir);
+        }
     }
-    Ok(())
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The acts of the graph demo: title, controller, scenario.
+const DEMO_ACTS: [(&str, &str, &str); 3] = [
+    (
+        "1. The paper's IK (trajectory solved with the nominal model, played open loop), no fault",
+        "ik",
+        "no_fault",
+    ),
+    (
+        "2. The same IK with panda_joint3 stuck at 0 rad (the paper's finding: it fails)",
+        "ik",
+        "permanent",
+    ),
+    (
+        "3. The fault-aware IK (detects the stuck joint from its own tracking error and drops its Jacobian column), same fault",
+        "ik-fault-aware",
+        "permanent",
+    ),
+];
+
+/// `ftc demo`: the three acts, each a lockstep launch of the graph on a
+/// domain of its own.
+fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Result<ExitCode> {
+    let bin_dir = node_bin_dir(bin_dir)?;
+    for (_, c, _) in DEMO_ACTS {
+        launch::check_binaries(&bin_dir, &ControllerChoice::parse(c)?).context(
+            "ftc demo runs the ROS 2 graph: build the node binaries first (`cargo build --release --bins`), or run `ftc demo --in-process`",
+        )?;
+    }
+    println!(
+        "ftc demo: a Franka Panda must open a drawer (success = drawer open > 0.37 m within 8.3 s).\n\
+         Each act runs the ROS 2 graph: panda_sim and the controller as separate processes, in lockstep.\n"
+    );
+    let shutdown = ShutdownFlag::install()?;
+    let mut next_domain = 40;
+    let mut opened = Vec::new();
+    for (title, c, s) in DEMO_ACTS {
+        println!("{title}");
+        let mut opts = LaunchOptions::new(bin_dir.clone(), ControllerChoice::parse(c)?, s, seed);
+        opts.stepping = Stepping::Lockstep;
+        opts.domain = DomainChoice::FreeFrom(next_domain);
+        opts.episode_steps = cfg.timing.episode_steps;
+        let report = launch::launch(&opts, &shutdown)?;
+        next_domain = report.domain_id + 1;
+        println!(
+            "   → {}  [{}]\n",
+            describe_graph(&report),
+            graph_summary(&report, Stepping::Lockstep)
+        );
+        if report.outcome == Outcome::Interrupted {
+            return Ok(exit_code(report.outcome.exit_code()));
+        }
+        opened.push(matches!(report.outcome, Outcome::Opened { .. }));
+    }
+    if !opened[0] {
+        bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
+    }
+    match (opened[1], opened[2]) {
+        (false, true) => println!("The paper's finding holds over the graph: with panda_joint3 stuck the paper's IK fails, and the fault-aware IK still opens the drawer."),
+        (false, false) => println!("With panda_joint3 stuck the paper's IK fails, as the paper found; the fault-aware IK did not open the drawer either with this seed (`ftc episode --controller ik-fault-aware --scenario permanent --seed {seed}` runs the same episode in-process)."),
+        (true, _) => println!("Unexpected: the paper's IK opened the drawer with panda_joint3 stuck (the paper found it cannot)."),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The node binaries' directory: `--bin-dir`, else FTC_BIN_DIR, else beside `ftc`.
+fn node_bin_dir(arg: Option<PathBuf>) -> Result<PathBuf> {
+    Ok(match arg {
+        Some(d) => d,
+        None => launch::default_bin_dir()?,
+    })
+}
+
+/// The scenario as the simulator node should get it: checked here first
+/// (so a typo fails before anything starts), a file as an absolute path.
+fn scenario_for_nodes(cfg: &TaskConfig, name: &str) -> Result<String> {
+    scenario(cfg, name)?;
+    if name.ends_with(".yaml") || name.contains('/') {
+        let path = Path::new(name)
+            .canonicalize()
+            .with_context(|| format!("scenario file {name}"))?;
+        return Ok(path.display().to_string());
+    }
+    Ok(name.to_owned())
+}
+
+/// The outcome of a launch in the words of [`describe`].
+fn describe_graph(r: &LaunchReport) -> String {
+    let last = r.last_status.as_ref();
+    let opening = launch::millimetres(last.map_or(0.0, |s| s.drawer_opening_m));
+    let time = last.map_or(0.0, |s| s.time_s);
+    match r.outcome {
+        Outcome::Opened { completion_time_s } => {
+            format!("drawer OPENED at t = {completion_time_s:.2} s")
+        }
+        Outcome::NotOpened => {
+            format!("drawer NOT opened in {time:.2} s (it is open {opening:.3} m)")
+        }
+        Outcome::Interrupted => {
+            format!("interrupted at t = {time:.2} s (drawer open {opening:.3} m)")
+        }
+    }
+}
+
+/// `graph: domain 40, lockstep, 309 steps, 2019 steps/s`.
+fn graph_summary(r: &LaunchReport, stepping: Stepping) -> String {
+    let steps = r.last_status.as_ref().map_or(0, |s| s.step);
+    let mut out = format!(
+        "graph: domain {}, {}, {steps} steps",
+        r.domain_id,
+        stepping.as_str()
+    );
+    if let Some(rate) = r.steps_per_s() {
+        out.push_str(&format!(", {rate:.0} steps/s"));
+    }
+    out
 }

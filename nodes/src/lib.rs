@@ -37,6 +37,7 @@ pub mod diagnostics;
 pub mod env;
 mod error;
 pub mod faults;
+pub mod launch;
 pub mod names;
 mod node;
 pub mod panda_sim;

@@ -90,6 +90,21 @@ class Commander:
             self.send(values)
             self.probe.spin_for(1.0 / hz)
 
+    def stream_until(self, values, done, timeout: float, hz: float = 60.0) -> bool:
+        """Sends ``values`` at ``hz`` until ``done()`` holds or ``timeout`` passes.
+
+        Waiting on the outcome instead of a fixed duration keeps the test about
+        behaviour: on a loaded machine DDS discovery of a new writer can take
+        longer than a fixed stream lasts.
+        """
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            self.send(values)
+            self.probe.spin_for(1.0 / hz)
+            if done():
+                return True
+        return False
+
 
 def diag_status(diag: DiagnosticArray | None, name: str) -> DiagnosticStatus | None:
     if diag is None:
@@ -211,9 +226,9 @@ def test_a_command_moves_the_arm_and_malformed_ones_are_rejected(
     target = list(q0)
     target[0] += 0.3  # panda_joint1
     cmd = Commander(probe)
-    cmd.stream(target, 1.2)
-    q = joints.last.position
-    assert q[0] - q0[0] > 0.2, (q0[0], q[0])
+    assert cmd.stream_until(
+        target, lambda: joints.last.position[0] - q0[0] > 0.2, 15.0
+    ), (q0[0], joints.last.position[0])
 
     # Wrong length, then NaN: each refused with a WARN naming the reason; the arm holds the
     # previous targets and the node lives on.
@@ -274,9 +289,11 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
     target[0] += 0.3  # panda_joint1 moves ...
     target[2] += 0.5  # ... panda_joint3 is locked and must not
     cmd = Commander(probe)
-    cmd.stream(target, 1.2)
+    assert cmd.stream_until(
+        target, lambda: joints.last.position[0] - q0[0] > 0.2, 15.0
+    ), (q0[0], joints.last.position[0])
+    cmd.stream(target, 0.3)  # joint 3 had time to move, were it not locked
     q = joints.last.position
-    assert q[0] - q0[0] > 0.2, (q0[0], q[0])
     assert abs(q[2] - q0[2]) < 0.01, (q0[2], q[2])
 
     err = wait_diag(probe, diags, "panda_sim: panda_joint3", lambda s: True)
@@ -304,8 +321,9 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
         lambda s: s.level == DiagnosticStatus.OK,
     )
     assert ok_again is not None
-    cmd.stream(target, 0.8)
-    assert joints.last.position[2] - q0[2] > 0.2
+    assert cmd.stream_until(
+        target, lambda: joints.last.position[2] - q0[2] > 0.2, 15.0
+    ), (q0[2], joints.last.position[2])
 
 
 def test_the_watchdog_holds_the_arm_until_commands_resume(
@@ -346,9 +364,12 @@ def test_the_watchdog_holds_the_arm_until_commands_resume(
     assert statuses.last.held_by_watchdog
     held = joints.last.position[0]
 
-    cmd.stream(far, 0.6)
-    assert not statuses.last.held_by_watchdog
-    assert joints.last.position[0] - held > 0.2
+    assert cmd.stream_until(
+        far,
+        lambda: not statuses.last.held_by_watchdog
+        and joints.last.position[0] - held > 0.2,
+        15.0,
+    ), (held, joints.last.position[0], statuses.last.held_by_watchdog)
 
 
 def test_parameters_get_set_and_apply(

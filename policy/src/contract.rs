@@ -1,0 +1,640 @@
+//! [`PolicyContract`]: what a policy file promises about the task it was
+//! trained on (ONNX `metadata_props`, written by `training/ppo.py`'s
+//! `policy_contract`), and its check against the task in use.
+//!
+//! Deployment stacks fail most often on exactly these (FACTS §6): joint
+//! order, action scale, control period, observation scaling. Each mismatch is
+//! its own [`PolicyError`] variant carrying both values.
+
+use std::path::{Path, PathBuf};
+
+use ftc_core::config::TaskConfig;
+use ftc_core::driver::JointLimits;
+use ftc_core::physics::NUM_JOINTS;
+use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{PolicyError, Result};
+
+/// The contract version this crate reads (`contract_version` in the metadata).
+pub const CONTRACT_VERSION: &str = "ftc-policy/1";
+
+/// Prefix of a task version string (`training/ftc_py`'s `task_version_of`).
+pub const TASK_VERSION_PREFIX: &str = "task-fnv1a64:";
+
+/// The observation terms of ftc-core's 23-value observation, in order, with
+/// their sizes (the names are the trainer's `obs_layout` term names).
+pub const OBS_TERMS: [(&str, usize); 5] = [
+    ("joint_pos", NUM_JOINTS),
+    ("joint_vel", NUM_JOINTS),
+    ("to_target", 3),
+    ("drawer_pos", 1),
+    ("drawer_vel", 1),
+];
+
+const _: () = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < OBS_TERMS.len() {
+        n += OBS_TERMS[i].1;
+        i += 1;
+    }
+    assert!(n == OBS_DIM, "OBS_TERMS must cover the observation");
+};
+
+/// 64-bit FNV-1a (offset basis 0xcbf29ce484222325, prime 0x100000001b3).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The task version of a task file's bytes: `"task-fnv1a64:"` + 16 lower-case
+/// hex digits of their FNV-1a-64, exactly as `training/ftc_py` computes it
+/// for the policy's `task_version` (any edit of the file, comments included,
+/// changes it).
+pub fn task_version(task_file_bytes: &[u8]) -> String {
+    format!("{TASK_VERSION_PREFIX}{:016x}", fnv1a64(task_file_bytes))
+}
+
+/// [`task_version`] of the file at `path`.
+pub fn task_version_of_file(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|source| PolicyError::TaskFile {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(task_version(&bytes))
+}
+
+/// One term of the observation layout, as the trainer describes it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsTerm {
+    /// Term name (`joint_pos`, ...).
+    pub name: String,
+    /// Number of values.
+    pub size: usize,
+    /// Its scale: a number, or a formula as text (`2*(q-lower)/(upper-lower)-1`).
+    #[serde(default)]
+    pub scale: serde_json::Value,
+    /// Lower joint limits used for the scaling (`joint_pos` only).
+    #[serde(default)]
+    pub lower: Option<Vec<f64>>,
+    /// Upper joint limits used for the scaling (`joint_pos` only).
+    #[serde(default)]
+    pub upper: Option<Vec<f64>>,
+    /// What the values mean, in words.
+    #[serde(default)]
+    pub meaning: Option<String>,
+}
+
+/// The observation layout (`obs_layout`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsLayout {
+    /// Every value is clamped to ±clip.
+    pub clip: f64,
+    /// The terms, in order.
+    pub terms: Vec<ObsTerm>,
+}
+
+/// The deployment contract of a policy file: its ONNX `metadata_props`, parsed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolicyContract {
+    /// The file it was read from.
+    pub file: PathBuf,
+    /// `contract_version` (`ftc-policy/1`).
+    pub contract_version: String,
+    /// `task_version`: see [`task_version`].
+    pub task_version: String,
+    /// `obs_dim`.
+    pub obs_dim: usize,
+    /// `action_dim`.
+    pub action_dim: usize,
+    /// `joint_names`, in action order.
+    pub joint_names: Vec<String>,
+    /// `obs_layout`.
+    pub obs_layout: ObsLayout,
+    /// `action_scale`.
+    pub action_scale: f64,
+    /// `control_period_s`, s.
+    pub control_period_s: f64,
+    /// `action_clip`, when stated.
+    pub action_clip: Option<f64>,
+    /// `speed_scales` (one per joint), when stated.
+    pub speed_scales: Option<Vec<f64>>,
+    /// `trained_with`: how it was trained (reward, faults, steps, seed, ...); not checked.
+    pub trained_with: serde_json::Value,
+    /// Every metadata entry as stored, the keys above included.
+    pub raw: Vec<(String, String)>,
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+}
+
+impl PolicyContract {
+    /// Parses the contract from metadata entries `(key, value)` of the file `file`.
+    pub fn from_metadata<K, V>(
+        file: &Path,
+        entries: impl IntoIterator<Item = (K, V)>,
+    ) -> Result<Self>
+    where
+        K: Into<String>,
+        V: Into<String>,
+    {
+        let raw: Vec<(String, String)> = entries
+            .into_iter()
+            .map(|(k, v)| (k.into(), v.into()))
+            .collect();
+        let get = |key: &'static str| -> Result<&str> {
+            raw.iter()
+                .find(|(k, _)| k == key)
+                .map(|(_, v)| v.as_str())
+                .ok_or_else(|| PolicyError::MissingMetadata {
+                    path: file.to_path_buf(),
+                    key,
+                    present: if raw.is_empty() {
+                        "none".into()
+                    } else {
+                        raw.iter()
+                            .map(|(k, _)| k.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    },
+                })
+        };
+        let opt = |key: &'static str| raw.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str());
+        let bad = |key: &'static str, value: &str, reason: String| PolicyError::BadMetadata {
+            path: file.to_path_buf(),
+            key,
+            value: value.to_string(),
+            reason,
+        };
+        let int = |key: &'static str| -> Result<usize> {
+            let v = get(key)?;
+            v.trim()
+                .parse()
+                .map_err(|e: std::num::ParseIntError| bad(key, v, e.to_string()))
+        };
+        let float_of = |key: &'static str, v: &str| -> Result<f64> {
+            let x: f64 = v
+                .trim()
+                .parse()
+                .map_err(|e: std::num::ParseFloatError| bad(key, v, e.to_string()))?;
+            if x.is_finite() {
+                Ok(x)
+            } else {
+                Err(bad(key, v, "must be finite".into()))
+            }
+        };
+        fn json<T: serde::de::DeserializeOwned>(
+            key: &'static str,
+            v: &str,
+            bad: &dyn Fn(&'static str, &str, String) -> PolicyError,
+        ) -> Result<T> {
+            serde_json::from_str(v).map_err(|e| bad(key, v, e.to_string()))
+        }
+
+        let speed_scales: Option<Vec<f64>> = opt("speed_scales")
+            .map(|v| json("speed_scales", v, &bad))
+            .transpose()?;
+        Ok(Self {
+            file: file.to_path_buf(),
+            contract_version: get("contract_version")?.to_string(),
+            task_version: get("task_version")?.to_string(),
+            obs_dim: int("obs_dim")?,
+            action_dim: int("action_dim")?,
+            joint_names: json("joint_names", get("joint_names")?, &bad)?,
+            obs_layout: json("obs_layout", get("obs_layout")?, &bad)?,
+            action_scale: float_of("action_scale", get("action_scale")?)?,
+            control_period_s: float_of("control_period_s", get("control_period_s")?)?,
+            action_clip: opt("action_clip")
+                .map(|v| float_of("action_clip", v))
+                .transpose()?,
+            speed_scales,
+            trained_with: json("trained_with", get("trained_with")?, &bad)?,
+            raw,
+        })
+    }
+
+    /// Checks the contract against the task `cfg` whose task file has version
+    /// `task_version` (see [`task_version_of_file`]): contract version, task
+    /// version, observation and action lengths, joint names and order, action
+    /// scale, control period, and (when the policy states them) action clip,
+    /// speed scales and the observation layout's terms, clip and velocity
+    /// scale. Returns the first mismatch.
+    pub fn check_against(&self, cfg: &TaskConfig, task_version: &str) -> Result<()> {
+        let path = || self.file.clone();
+        if self.contract_version != CONTRACT_VERSION {
+            return Err(PolicyError::ContractVersion {
+                path: path(),
+                policy: self.contract_version.clone(),
+                runtime: CONTRACT_VERSION.into(),
+            });
+        }
+        if self.task_version != task_version {
+            return Err(PolicyError::TaskVersion {
+                path: path(),
+                policy: self.task_version.clone(),
+                task: task_version.into(),
+            });
+        }
+        if self.obs_dim != OBS_DIM {
+            return Err(PolicyError::ObsDim {
+                path: path(),
+                policy: self.obs_dim,
+                task: OBS_DIM,
+            });
+        }
+        if self.action_dim != ACTION_DIM {
+            return Err(PolicyError::ActionDim {
+                path: path(),
+                policy: self.action_dim,
+                task: ACTION_DIM,
+            });
+        }
+        let task_joints: Vec<String> = cfg.joint_names().iter().map(|s| s.to_string()).collect();
+        if self.joint_names != task_joints {
+            let n = self.joint_names.len().max(task_joints.len());
+            let index = (0..n)
+                .find(|&i| self.joint_names.get(i) != task_joints.get(i))
+                .unwrap_or(0);
+            return Err(PolicyError::JointNames {
+                path: path(),
+                index,
+                policy: self.joint_names.clone(),
+                task: task_joints,
+            });
+        }
+        if !close(self.action_scale, cfg.action.action_scale) {
+            return Err(PolicyError::ActionScale {
+                path: path(),
+                policy: self.action_scale,
+                task: cfg.action.action_scale,
+            });
+        }
+        let dt = cfg.timing.control_dt_s();
+        if !close(self.control_period_s, dt) {
+            return Err(PolicyError::ControlPeriod {
+                path: path(),
+                policy: self.control_period_s,
+                task: dt,
+            });
+        }
+        if let Some(clip) = self.action_clip {
+            if !close(clip, cfg.action.clip) {
+                return Err(PolicyError::ActionClip {
+                    path: path(),
+                    policy: clip,
+                    task: cfg.action.clip,
+                });
+            }
+        }
+        if let Some(speeds) = &self.speed_scales {
+            let task: [f64; NUM_JOINTS] = std::array::from_fn(|i| {
+                if i < 7 {
+                    cfg.action.arm_speed_scale
+                } else {
+                    cfg.action.finger_speed_scale
+                }
+            });
+            if speeds.len() != NUM_JOINTS {
+                return Err(PolicyError::BadMetadata {
+                    path: path(),
+                    key: "speed_scales",
+                    value: format!("{speeds:?}"),
+                    reason: format!("expected {NUM_JOINTS} values"),
+                });
+            }
+            if let Some(i) = (0..NUM_JOINTS).find(|&i| !close(speeds[i], task[i])) {
+                return Err(PolicyError::SpeedScale {
+                    path: path(),
+                    index: i,
+                    policy: speeds[i],
+                    task: task[i],
+                });
+            }
+        }
+        self.check_layout(cfg)
+    }
+
+    fn check_layout(&self, cfg: &TaskConfig) -> Result<()> {
+        let l = &self.obs_layout;
+        let mismatch = |field: String, policy: String, task: String| PolicyError::ObsLayout {
+            path: self.file.clone(),
+            field,
+            policy,
+            task,
+        };
+        if !close(l.clip, cfg.observation.clip) {
+            return Err(mismatch(
+                "clip".into(),
+                l.clip.to_string(),
+                cfg.observation.clip.to_string(),
+            ));
+        }
+        let names = |terms: &mut dyn Iterator<Item = (&str, usize)>| {
+            terms
+                .map(|(n, s)| format!("{n}[{s}]"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let policy_terms = names(&mut l.terms.iter().map(|t| (t.name.as_str(), t.size)));
+        let task_terms = names(&mut OBS_TERMS.iter().copied());
+        if policy_terms != task_terms {
+            return Err(mismatch("terms".into(), policy_terms, task_terms));
+        }
+        let vel = &l.terms[1];
+        let vs = cfg.observation.velocity_scale;
+        match vel.scale.as_f64() {
+            Some(s) if close(s, vs) => Ok(()),
+            _ => Err(mismatch(
+                "terms[1].scale (joint_vel)".into(),
+                vel.scale.to_string(),
+                vs.to_string(),
+            )),
+        }
+    }
+
+    /// Checks the joint limits the policy's `joint_pos` term was scaled with
+    /// (when it states them) against the robot's `limits` (the URDF's; the
+    /// task file's version does not cover the URDF).
+    pub fn check_joint_limits(
+        &self,
+        joint_names: &[&str; NUM_JOINTS],
+        limits: &[JointLimits; NUM_JOINTS],
+    ) -> Result<()> {
+        let Some(term) = self.obs_layout.terms.first() else {
+            return Ok(());
+        };
+        let (Some(lo), Some(hi)) = (&term.lower, &term.upper) else {
+            return Ok(());
+        };
+        if lo.len() != NUM_JOINTS || hi.len() != NUM_JOINTS {
+            return Err(PolicyError::ObsLayout {
+                path: self.file.clone(),
+                field: "terms[0].lower/upper".into(),
+                policy: format!("{} / {} values", lo.len(), hi.len()),
+                task: format!("{NUM_JOINTS} values"),
+            });
+        }
+        // The trainer exports f64 limits of the same URDF; a float32 round
+        // trip on the way must not count as a change.
+        let near = |a: f64, b: f64| (a - b).abs() <= 1e-6;
+        for i in 0..NUM_JOINTS {
+            if !near(lo[i], limits[i].lower) || !near(hi[i], limits[i].upper) {
+                return Err(PolicyError::JointLimits {
+                    path: self.file.clone(),
+                    joint: joint_names[i].to_string(),
+                    policy_lower: lo[i],
+                    policy_upper: hi[i],
+                    lower: limits[i].lower,
+                    upper: limits[i].upper,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The value of metadata key `key` as stored, if present.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.raw
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The metadata `training/ppo.py` writes for the shipped task.
+    pub(crate) fn good_entries(cfg: &TaskConfig, version: &str) -> Vec<(String, String)> {
+        let names: Vec<&str> = cfg.joint_names().to_vec();
+        let layout = serde_json::json!({
+            "clip": cfg.observation.clip,
+            "terms": [
+                {"name": "joint_pos", "size": 9, "scale": "2*(q-lower)/(upper-lower)-1"},
+                {"name": "joint_vel", "size": 9, "scale": cfg.observation.velocity_scale},
+                {"name": "to_target", "size": 3, "scale": 1.0},
+                {"name": "drawer_pos", "size": 1, "scale": 1.0},
+                {"name": "drawer_vel", "size": 1, "scale": 1.0},
+            ]
+        });
+        vec![
+            ("contract_version".into(), CONTRACT_VERSION.into()),
+            ("task_version".into(), version.into()),
+            ("obs_dim".into(), "23".into()),
+            ("action_dim".into(), "9".into()),
+            ("joint_names".into(), serde_json::to_string(&names).unwrap()),
+            ("obs_layout".into(), layout.to_string()),
+            (
+                "action_scale".into(),
+                format!("{:?}", cfg.action.action_scale),
+            ),
+            ("action_clip".into(), format!("{:?}", cfg.action.clip)),
+            (
+                "speed_scales".into(),
+                serde_json::to_string(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.1, 0.1]).unwrap(),
+            ),
+            (
+                "control_period_s".into(),
+                format!("{:?}", cfg.timing.control_dt_s()),
+            ),
+            ("trained_with".into(), r#"{"seed": 1}"#.into()),
+        ]
+    }
+
+    fn with(entries: &[(String, String)], key: &str, value: &str) -> Vec<(String, String)> {
+        entries
+            .iter()
+            .map(|(k, v)| {
+                (
+                    k.clone(),
+                    if k == key {
+                        value.to_string()
+                    } else {
+                        v.clone()
+                    },
+                )
+            })
+            .collect()
+    }
+
+    fn check(entries: Vec<(String, String)>) -> Result<()> {
+        let cfg = TaskConfig::shipped().unwrap();
+        PolicyContract::from_metadata(Path::new("p.onnx"), entries)?.check_against(&cfg, "task-v")
+    }
+
+    #[test]
+    fn fnv1a64_matches_the_reference_vectors() {
+        // From the FNV reference test suite.
+        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
+        assert_eq!(task_version(b"a"), "task-fnv1a64:af63dc4c8601ec8c");
+    }
+
+    #[test]
+    fn the_trainers_metadata_passes() {
+        let cfg = TaskConfig::shipped().unwrap();
+        check(good_entries(&cfg, "task-v")).unwrap();
+    }
+
+    #[test]
+    fn each_mismatch_is_its_own_error_with_both_values() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let good = good_entries(&cfg, "task-v");
+        let e = check(with(&good, "contract_version", "ftc-policy/0")).unwrap_err();
+        assert!(
+            matches!(e, PolicyError::ContractVersion { ref policy, .. } if policy == "ftc-policy/0"),
+            "{e}"
+        );
+        let e = check(with(&good, "task_version", "task-w")).unwrap_err();
+        assert!(
+            matches!(e, PolicyError::TaskVersion { ref policy, ref task, .. } if policy == "task-w" && task == "task-v"),
+            "{e}"
+        );
+        let e = check(with(&good, "obs_dim", "24")).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::ObsDim {
+                    policy: 24,
+                    task: 23,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = check(with(&good, "action_dim", "8")).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::ActionDim {
+                    policy: 8,
+                    task: 9,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let mut names: Vec<&str> = cfg.joint_names().to_vec();
+        names.swap(2, 3);
+        let e = check(with(
+            &good,
+            "joint_names",
+            &serde_json::to_string(&names).unwrap(),
+        ))
+        .unwrap_err();
+        assert!(matches!(e, PolicyError::JointNames { index: 2, .. }), "{e}");
+        assert!(e.to_string().contains("panda_joint4"), "{e}");
+        let e = check(with(&good, "action_scale", "5.0")).unwrap_err();
+        assert!(
+            matches!(e, PolicyError::ActionScale { policy, .. } if policy == 5.0),
+            "{e}"
+        );
+        let e = check(with(&good, "control_period_s", "0.02")).unwrap_err();
+        assert!(
+            matches!(e, PolicyError::ControlPeriod { policy, .. } if policy == 0.02),
+            "{e}"
+        );
+        let e = check(with(&good, "action_clip", "2.0")).unwrap_err();
+        assert!(matches!(e, PolicyError::ActionClip { .. }), "{e}");
+        let e = check(with(&good, "speed_scales", "[1,1,1,1,1,1,1,0.1,1]")).unwrap_err();
+        assert!(matches!(e, PolicyError::SpeedScale { index: 8, .. }), "{e}");
+        let layout = r#"{"clip": 5.0, "terms": [{"name": "joint_vel", "size": 9}, {"name": "joint_pos", "size": 9},
+            {"name": "to_target", "size": 3}, {"name": "drawer_pos", "size": 1}, {"name": "drawer_vel", "size": 1}]}"#;
+        let e = check(with(&good, "obs_layout", layout)).unwrap_err();
+        assert!(
+            matches!(e, PolicyError::ObsLayout { ref field, .. } if field == "terms"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn missing_and_malformed_keys_are_named() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let good = good_entries(&cfg, "task-v");
+        let without: Vec<_> = good
+            .iter()
+            .filter(|(k, _)| k != "joint_names")
+            .cloned()
+            .collect();
+        let e = check(without).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::MissingMetadata {
+                    key: "joint_names",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = check(with(&good, "action_scale", "nan")).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::BadMetadata {
+                    key: "action_scale",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = check(with(&good, "joint_names", "panda_joint1")).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::BadMetadata {
+                    key: "joint_names",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn joint_limits_of_the_scaling_are_checked() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let good = good_entries(&cfg, "task-v");
+        let lim = JointLimits {
+            lower: -1.0,
+            upper: 1.0,
+            max_velocity: 1.0,
+            max_effort: 1.0,
+        };
+        let limits = [lim; NUM_JOINTS];
+        let mut lo = vec![-1.0; NUM_JOINTS];
+        let layout = |lo: &[f64]| {
+            serde_json::json!({"clip": 5.0, "terms": [
+                {"name": "joint_pos", "size": 9, "lower": lo, "upper": vec![1.0; 9]},
+                {"name": "joint_vel", "size": 9, "scale": 0.1},
+                {"name": "to_target", "size": 3}, {"name": "drawer_pos", "size": 1}, {"name": "drawer_vel", "size": 1}]})
+            .to_string()
+        };
+        let names = cfg.joint_names();
+        let c = PolicyContract::from_metadata(
+            Path::new("p.onnx"),
+            with(&good, "obs_layout", &layout(&lo)),
+        )
+        .unwrap();
+        c.check_joint_limits(&names, &limits).unwrap();
+        lo[3] = -2.0;
+        let c = PolicyContract::from_metadata(
+            Path::new("p.onnx"),
+            with(&good, "obs_layout", &layout(&lo)),
+        )
+        .unwrap();
+        let e = c.check_joint_limits(&names, &limits).unwrap_err();
+        assert!(
+            matches!(e, PolicyError::JointLimits { ref joint, .. } if joint == "panda_joint4"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,158 @@
+//! [`PolicyController`]: a trained policy as a [`Controller`] of the arm.
+//!
+//! Each control step: the observation from the measured joint and drawer
+//! state (ftc-core's [`ObservationModel`], the one the trainer saw), the
+//! network's action, and the task's action mapping
+//! ([`apply_action`]: `target += speed_scale · dt · a · action_scale`,
+//! clamped to the joint limits) on the controller's own targets, which it
+//! writes out. The targets start at the measured configuration on `reset`.
+//!
+//! A refused step (a non-finite measurement, a non-finite action, an
+//! inference error) holds the targets where they were and is counted.
+
+use std::sync::Arc;
+
+use ftc_core::config::TaskConfig;
+use ftc_core::controller::{Controller, ControllerInput};
+use ftc_core::physics::{SceneState, NUM_JOINTS};
+use ftc_core::task::{apply_action, ObservationModel, ACTION_DIM, OBS_DIM};
+
+use crate::error::{PolicyError, Result};
+use crate::onnx_policy::OnnxPolicy;
+
+/// What the last control step did.
+#[derive(Clone, Debug, Default)]
+pub enum StepOutcome {
+    /// No step yet since the last reset.
+    #[default]
+    NotStarted,
+    /// The action was applied to the targets.
+    Applied,
+    /// The step was refused and the targets held; why.
+    Held(Arc<PolicyError>),
+}
+
+/// A trained policy driving the arm's joint position targets.
+#[derive(Clone, Debug)]
+pub struct PolicyController {
+    name: String,
+    policy: OnnxPolicy,
+    observer: ObservationModel,
+    task: Arc<TaskConfig>,
+    targets: [f64; NUM_JOINTS],
+    obs: [f32; OBS_DIM],
+    action: [f32; ACTION_DIM],
+    last: StepOutcome,
+    refused_steps: u64,
+}
+
+impl PolicyController {
+    /// A controller running `policy` (loaded for `task`) on the task `task`.
+    ///
+    /// Also checks the joint limits the policy's observation was scaled with
+    /// against the robot's (the URDF is not covered by the task version).
+    pub fn new(policy: OnnxPolicy, task: Arc<TaskConfig>) -> Result<Self> {
+        let observer = ObservationModel::new(&task)?;
+        policy
+            .contract()
+            .check_joint_limits(&task.joint_names(), observer.limits())?;
+        let name = format!(
+            "policy:{}",
+            policy
+                .path()
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        );
+        Ok(Self {
+            name,
+            policy,
+            observer,
+            task,
+            targets: [0.0; NUM_JOINTS],
+            obs: [0.0; OBS_DIM],
+            action: [0.0; ACTION_DIM],
+            last: StepOutcome::NotStarted,
+            refused_steps: 0,
+        })
+    }
+
+    /// The policy.
+    pub fn policy(&self) -> &OnnxPolicy {
+        &self.policy
+    }
+
+    /// The current joint position targets (7 rad, 2 m).
+    pub fn targets(&self) -> &[f64; NUM_JOINTS] {
+        &self.targets
+    }
+
+    /// The last step's observation.
+    pub fn last_observation(&self) -> &[f32; OBS_DIM] {
+        &self.obs
+    }
+
+    /// The last applied action (in [-1, 1]).
+    pub fn last_action(&self) -> &[f32; ACTION_DIM] {
+        &self.action
+    }
+
+    /// What the last step did.
+    pub fn last_outcome(&self) -> &StepOutcome {
+        &self.last
+    }
+
+    /// Steps refused (targets held) since the controller was made.
+    pub fn refused_steps(&self) -> u64 {
+        self.refused_steps
+    }
+
+    /// One step from an observation already built: act, then apply the
+    /// action to the targets. On an error the targets are unchanged.
+    pub fn step_observation(&mut self, obs: &[f32; OBS_DIM]) -> Result<()> {
+        let mut action = [0.0f32; ACTION_DIM];
+        self.policy.act(obs, &mut action)?;
+        self.action = action;
+        apply_action(
+            &mut self.targets,
+            &action,
+            self.observer.limits(),
+            &self.task,
+        );
+        Ok(())
+    }
+}
+
+impl Controller for PolicyController {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, start: &[f64; NUM_JOINTS]) {
+        self.targets = *start;
+        self.action = [0.0; ACTION_DIM];
+        self.last = StepOutcome::NotStarted;
+    }
+
+    fn update(&mut self, input: &ControllerInput, out: &mut [f64; NUM_JOINTS]) {
+        let state = SceneState {
+            position: *input.position,
+            velocity: *input.velocity,
+            effort: [0.0; NUM_JOINTS],
+            drawer_position: input.drawer_position,
+            drawer_velocity: input.drawer_velocity,
+        };
+        // ObservationModel::observe clamps with f32::clamp, which keeps NaN
+        // as NaN, so a non-finite measurement reaches `act`'s check.
+        self.observer.observe(&state, &mut self.obs);
+        let obs = self.obs;
+        self.last = match self.step_observation(&obs) {
+            Ok(()) => StepOutcome::Applied,
+            Err(e) => {
+                self.refused_steps += 1;
+                StepOutcome::Held(Arc::new(e))
+            }
+        };
+        *out = self.targets;
+    }
+}

@@ -1,0 +1,430 @@
+//! [`OnnxPolicy`]: a policy file loaded, checked and optimised with tract,
+//! run one observation at a time.
+//!
+//! What `load` refuses, in order (each with its own [`PolicyError`]):
+//! an unreadable, empty, truncated or non-ONNX file; a missing or mismatched
+//! contract ([`PolicyContract::check_against`]); a graph whose one input is
+//! not float32 `[batch or 1, 23]` or whose one output is not float32
+//! `[batch or 1, 9]` (checked on the declared shapes *and* on what tract
+//! infers once the input is pinned: a model with a symbolic batch and the
+//! wrong width would otherwise load and fail only when run, FACTS §7); and a
+//! graph whose action on fixed probe observations is non-finite or outside
+//! [-1, 1].
+//!
+//! `act` refuses non-finite observations itself: tract's `Clip` turns NaN
+//! into the lower bound, so a NaN would otherwise come back as a plausible
+//! action (FACTS §7).
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ftc_core::config::TaskConfig;
+use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use sha2::{Digest, Sha256};
+use tract_onnx::pb;
+use tract_onnx::prelude::*;
+
+use crate::contract::PolicyContract;
+use crate::error::{PolicyError, Result};
+
+/// How far past ±1 a probe's action may go (float rounding of a tanh).
+pub const PROBE_TOLERANCE: f32 = 1e-5;
+
+type Plan = TypedRunnableModel;
+type State = TypedSimpleState;
+
+/// A checked, optimised policy network: 23 observations in, 9 actions in
+/// [-1, 1] out, batch 1.
+///
+/// `Clone` shares the optimised plan and gives the clone its own run state
+/// (one per controller; the evaluation runs one per worker thread).
+#[derive(Debug)]
+pub struct OnnxPolicy {
+    path: PathBuf,
+    contract: PolicyContract,
+    sha256: String,
+    load_time: Duration,
+    input_name: String,
+    output_name: String,
+    plan: Arc<Plan>,
+    state: State,
+    /// The input tensor `[1, 23]`, written in place each call while tract
+    /// holds no other reference to it.
+    input: Arc<Tensor>,
+}
+
+impl Clone for OnnxPolicy {
+    fn clone(&self) -> Self {
+        Self {
+            path: self.path.clone(),
+            contract: self.contract.clone(),
+            sha256: self.sha256.clone(),
+            load_time: self.load_time,
+            input_name: self.input_name.clone(),
+            output_name: self.output_name.clone(),
+            plan: Arc::clone(&self.plan),
+            state: self.state.clone(),
+            input: Arc::new(self.input.as_ref().clone()),
+        }
+    }
+}
+
+fn tract_err<'a>(
+    path: &'a Path,
+    stage: &'static str,
+) -> impl FnOnce(TractError) -> PolicyError + 'a {
+    move |e| PolicyError::Tract {
+        path: path.to_path_buf(),
+        stage,
+        reason: format!("{e:#}"),
+    }
+}
+
+/// The probe observations: each must give a finite action within [-1, 1].
+fn probes(cfg: &TaskConfig) -> [(&'static str, [f32; OBS_DIM]); 5] {
+    let clip = cfg.observation.clip as f32;
+    [
+        ("zeros", [0.0; OBS_DIM]),
+        ("ones", [1.0; OBS_DIM]),
+        ("minus_ones", [-1.0; OBS_DIM]),
+        (
+            "alternating_clip",
+            std::array::from_fn(|i| if i % 2 == 0 { clip } else { -clip }),
+        ),
+        (
+            "ramp",
+            std::array::from_fn(|i| -1.0 + 2.0 * i as f32 / (OBS_DIM - 1) as f32),
+        ),
+    ]
+}
+
+/// The declared shape of a graph input or output, e.g. `[batch, 23]`, with
+/// `None` for a dimension that is symbolic or unknown.
+fn declared(v: &pb::ValueInfoProto) -> (Option<i32>, Option<Vec<Option<i64>>>, String) {
+    use pb::tensor_shape_proto::dimension::Value as D;
+    let Some(pb::type_proto::Value::TensorType(t)) =
+        v.r#type.as_ref().and_then(|t| t.value.as_ref())
+    else {
+        return (None, None, "(no tensor type)".into());
+    };
+    let Some(shape) = &t.shape else {
+        return (Some(t.elem_type), None, "(no shape)".into());
+    };
+    let dims: Vec<Option<i64>> = shape
+        .dim
+        .iter()
+        .map(|d| match &d.value {
+            Some(D::DimValue(n)) => Some(*n),
+            _ => None,
+        })
+        .collect();
+    let text = shape
+        .dim
+        .iter()
+        .map(|d| match &d.value {
+            Some(D::DimValue(n)) => n.to_string(),
+            Some(D::DimParam(p)) => p.clone(),
+            None => "?".into(),
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    (Some(t.elem_type), Some(dims), format!("[{text}]"))
+}
+
+fn elem_type_name(t: i32) -> String {
+    pb::tensor_proto::DataType::try_from(t)
+        .map(|d| d.as_str_name().to_lowercase())
+        .unwrap_or_else(|_| format!("type {t}"))
+}
+
+/// Checks a graph input or output: float32, rank 2, batch symbolic or 1,
+/// width `width`.
+fn check_declared(
+    path: &Path,
+    what: &'static str,
+    v: &pb::ValueInfoProto,
+    width: usize,
+) -> Result<()> {
+    let (elem, dims, text) = declared(v);
+    let shape_err = || PolicyError::Shape {
+        path: path.to_path_buf(),
+        what,
+        name: v.name.clone(),
+        found: text.clone(),
+        expected: format!("[batch or 1, {width}]"),
+    };
+    match elem {
+        Some(1) => {}
+        Some(t) => {
+            return Err(PolicyError::DataType {
+                path: path.to_path_buf(),
+                what,
+                name: v.name.clone(),
+                found: elem_type_name(t),
+            })
+        }
+        None => return Err(shape_err()),
+    }
+    match dims.as_deref() {
+        Some([batch, Some(w)]) if *w == width as i64 && matches!(batch, None | Some(1)) => Ok(()),
+        _ => Err(shape_err()),
+    }
+}
+
+impl OnnxPolicy {
+    /// Loads, checks and optimises the policy at `path` for the task `cfg`,
+    /// whose task file has version `task_version`
+    /// ([`crate::task_version_of_file`]). See the module docs for what is refused.
+    pub fn load(path: impl AsRef<Path>, cfg: &TaskConfig, task_version: &str) -> Result<Self> {
+        let started = Instant::now();
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|source| PolicyError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        if bytes.is_empty() {
+            return Err(PolicyError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
+        let sha256: String = Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        let not_onnx = |reason: String| PolicyError::NotOnnx {
+            path: path.to_path_buf(),
+            len: bytes.len(),
+            reason,
+        };
+
+        // With value_info ignored, exports of torch's dynamo exporter pin
+        // cleanly too (FACTS §7); the graph's inputs and outputs still count.
+        let onnx = tract_onnx::onnx().with_ignore_value_info(true);
+        let proto = onnx
+            .proto_model_for_read(&mut bytes.as_slice())
+            .map_err(|e| not_onnx(format!("{e:#}")))?;
+        let graph = match &proto.graph {
+            Some(g) if proto.ir_version > 0 && !g.node.is_empty() => g,
+            _ => {
+                return Err(not_onnx(format!(
+                    "decodes to no model (ir_version {}, {} graph nodes)",
+                    proto.ir_version,
+                    proto.graph.as_ref().map_or(0, |g| g.node.len())
+                )))
+            }
+        };
+
+        let contract = PolicyContract::from_metadata(
+            path,
+            proto
+                .metadata_props
+                .iter()
+                .map(|e| (e.key.clone(), e.value.clone())),
+        )?;
+        contract.check_against(cfg, task_version)?;
+
+        // The declared inputs and outputs (older exporters list the
+        // initializers among the inputs too).
+        let inits: std::collections::HashSet<&str> =
+            graph.initializer.iter().map(|t| t.name.as_str()).collect();
+        let inputs: Vec<&pb::ValueInfoProto> = graph
+            .input
+            .iter()
+            .filter(|v| !inits.contains(v.name.as_str()))
+            .collect();
+        for (what, n) in [("inputs", inputs.len()), ("outputs", graph.output.len())] {
+            if n != 1 {
+                return Err(PolicyError::TensorCount {
+                    path: path.to_path_buf(),
+                    what,
+                    found: n,
+                });
+            }
+        }
+        check_declared(path, "input", inputs[0], OBS_DIM)?;
+        check_declared(path, "output", &graph.output[0], ACTION_DIM)?;
+        let input_name = inputs[0].name.clone();
+        let output_name = graph.output[0].name.clone();
+
+        let dir = path.parent().and_then(Path::to_str);
+        let parsed = onnx
+            .parse(&proto, dir)
+            .map_err(tract_err(path, "parsing the graph"))?;
+        if !parsed.unresolved_inputs.is_empty() {
+            return Err(PolicyError::Tract {
+                path: path.to_path_buf(),
+                stage: "parsing the graph",
+                reason: format!("unresolved inputs {:?}", parsed.unresolved_inputs),
+            });
+        }
+        let typed = parsed
+            .model
+            .with_input_fact(0, f32::fact([1, OBS_DIM]).into())
+            .map_err(tract_err(path, "pinning the input to [1, 23]"))?
+            .into_typed()
+            .map_err(tract_err(
+                path,
+                "typing the graph with its input pinned to [1, 23]",
+            ))?;
+        // What tract infers, whatever the file declared.
+        let out = typed
+            .output_fact(0)
+            .map_err(tract_err(path, "reading the output's type"))?;
+        if out.datum_type != f32::datum_type() {
+            return Err(PolicyError::DataType {
+                path: path.to_path_buf(),
+                what: "output",
+                name: output_name,
+                found: format!("{:?}", out.datum_type),
+            });
+        }
+        if out.shape.as_concrete() != Some(&[1, ACTION_DIM][..]) {
+            return Err(PolicyError::Shape {
+                path: path.to_path_buf(),
+                what: "output",
+                name: output_name,
+                found: format!("{:?} (inferred for input [1, 23])", out.shape),
+                expected: format!("[1, {ACTION_DIM}]"),
+            });
+        }
+        let plan = typed
+            .into_optimized()
+            .map_err(tract_err(path, "optimising"))?
+            .into_runnable()
+            .map_err(tract_err(path, "planning"))?;
+        let state = plan
+            .spawn()
+            .map_err(tract_err(path, "creating the run state"))?;
+        let input = Arc::new(
+            Tensor::zero::<f32>(&[1, OBS_DIM]).map_err(tract_err(path, "allocating the input"))?,
+        );
+        let mut policy = Self {
+            path: path.to_path_buf(),
+            contract,
+            sha256,
+            load_time: Duration::ZERO,
+            input_name,
+            output_name,
+            plan,
+            state,
+            input,
+        };
+        let mut action = [0.0f32; ACTION_DIM];
+        for (probe, obs) in probes(cfg) {
+            let bad = |index: usize, value: f32| PolicyError::Probe {
+                path: path.to_path_buf(),
+                probe,
+                index,
+                value,
+            };
+            match policy.act(&obs, &mut action) {
+                Ok(()) => {}
+                Err(PolicyError::ActionNotFinite { index, value }) => {
+                    return Err(bad(index, value))
+                }
+                Err(PolicyError::Inference { reason }) => {
+                    return Err(PolicyError::Tract {
+                        path: path.to_path_buf(),
+                        stage: "running a probe observation",
+                        reason,
+                    })
+                }
+                Err(e) => return Err(e),
+            }
+            if let Some(i) = action.iter().position(|a| a.abs() > 1.0 + PROBE_TOLERANCE) {
+                return Err(bad(i, action[i]));
+            }
+        }
+        policy.load_time = started.elapsed();
+        Ok(policy)
+    }
+
+    /// Runs the network on one observation, writing the action (in [-1, 1]
+    /// for a policy that passed `load`'s probes) into `out`.
+    ///
+    /// A non-finite observation is refused before it reaches tract
+    /// ([`PolicyError::ObservationNotFinite`]); a non-finite action is
+    /// refused too ([`PolicyError::ActionNotFinite`]). On an error `out` is
+    /// left as it was.
+    ///
+    /// Allocation: the input tensor is reused (written in place); tract
+    /// still allocates each operator's output tensor and its `Arc` on every
+    /// run (for the 23→512→256→9 MLP a handful of small buffers; see the
+    /// crate's `allocations` test for the count).
+    pub fn act(&mut self, obs: &[f32; OBS_DIM], out: &mut [f32; ACTION_DIM]) -> Result<()> {
+        if let Some(index) = obs.iter().position(|v| !v.is_finite()) {
+            return Err(PolicyError::ObservationNotFinite {
+                index,
+                value: obs[index],
+            });
+        }
+        let inference = |e: TractError| PolicyError::Inference {
+            reason: format!("{e:#}"),
+        };
+        if Arc::get_mut(&mut self.input).is_none() {
+            // tract kept a reference from the last run: start a fresh buffer.
+            self.input = Arc::new(Tensor::zero::<f32>(&[1, OBS_DIM]).map_err(inference)?);
+        }
+        let input = Arc::get_mut(&mut self.input).expect("the input tensor is exclusive here");
+        input
+            .try_as_plain_ram_mut()
+            .and_then(|mut v| {
+                v.as_slice_mut::<f32>()?.copy_from_slice(obs);
+                Ok(())
+            })
+            .map_err(inference)?;
+        let outputs = self
+            .state
+            .run(tvec![TValue::from_const(Arc::clone(&self.input))])
+            .map_err(inference)?;
+        let view = outputs[0].try_as_plain_ram().map_err(inference)?;
+        let action = view.as_slice::<f32>().map_err(inference)?;
+        if action.len() != ACTION_DIM {
+            return Err(PolicyError::Inference {
+                reason: format!(
+                    "the output has {} values, expected {ACTION_DIM}",
+                    action.len()
+                ),
+            });
+        }
+        if let Some(index) = action.iter().position(|v| !v.is_finite()) {
+            return Err(PolicyError::ActionNotFinite {
+                index,
+                value: action[index],
+            });
+        }
+        out.copy_from_slice(action);
+        Ok(())
+    }
+
+    /// The file it was loaded from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its deployment contract.
+    pub fn contract(&self) -> &PolicyContract {
+        &self.contract
+    }
+
+    /// SHA-256 of the file's bytes, lower-case hex (what `sha256sum` prints).
+    pub fn sha256(&self) -> &str {
+        &self.sha256
+    }
+
+    /// Wall-clock time `load` took: read, parse, check, optimise, probe.
+    pub fn load_time(&self) -> Duration {
+        self.load_time
+    }
+
+    /// The graph input's name (`obs` from the trainer).
+    pub fn input_name(&self) -> &str {
+        &self.input_name
+    }
+
+    /// The graph output's name (`action` from the trainer).
+    pub fn output_name(&self) -> &str {
+        &self.output_name
+    }
+}

@@ -1,0 +1,255 @@
+"""The /ik_baseline node in the real graph: panda_sim and ik_baseline as separate processes.
+
+Each test starts ``nodes/src/bin/ik_baseline.rs`` and ``nodes/src/bin/panda_sim.rs`` on a ROS
+domain of its own (ros_harness.py), in lockstep, and watches from rclpy with best-effort
+subscriptions (an observer must not hold back the control loop's reliable writers):
+
+- every IK mode runs a full episode with and without panda_joint3 stuck at 0 rad: commands flow
+  every step, the episode ends, and its outcome and completion time are those of the in-process
+  ``ftc episode`` for the same seed (lockstep makes the graph deterministic);
+- the fault-aware mode names panda_joint3 on its /diagnostics within a bounded time.
+
+Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import subprocess
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rclpy.qos import qos_profile_sensor_data
+from ros_harness import REPO, Probe, RustBinaries, RustNodeLauncher, Target
+from std_msgs.msg import Float64MultiArray
+
+try:
+    from ftc_interfaces.msg import EpisodeStatus
+except ImportError:  # interface package not built into this venv
+    pytest.skip(
+        "ftc_interfaces not built: run scripts/build-interfaces.sh",
+        allow_module_level=True,
+    )
+
+SIM = Target("ftc-nodes", "panda_sim")
+IK = Target("ftc-nodes", "ik_baseline")
+FTC = Target("ftc-cli", "ftc")
+MODES = ["ik", "ik-closed-loop", "ik-fault-aware", "ik-fault-aware-oracle"]
+SCENARIOS = ["no_fault", "permanent"]
+SEED = 0
+EPISODE_STEPS = 500  # assets/task.yaml timing.episode_steps
+DT = 1.0 / 60.0
+# Wall-clock bound of one lockstep episode (debug builds included).
+EPISODE_TIMEOUT_S = 180.0
+
+
+@functools.cache
+def in_process(ftc: str, controller: str, scenario: str, seed: int) -> float | None:
+    """Completion time of ``ftc episode`` (in-process), or None if the drawer did not open."""
+    proc = subprocess.run(
+        [ftc, "episode", "--controller", controller, "--scenario", scenario]
+        + ["--seed", str(seed)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode in (0, 1), proc.stderr
+    if proc.returncode == 1:
+        assert "NOT opened" in proc.stdout, proc.stdout
+        return None
+    m = re.search(r"OPENED at t = ([0-9.]+) s", proc.stdout)
+    assert m, proc.stdout
+    return float(m.group(1))
+
+
+class Watch:
+    """Best-effort observers of the graph's episode status, commands and diagnostics."""
+
+    def __init__(self, probe: Probe) -> None:
+        self.probe = probe
+        self.statuses: list = []
+        self.commands = 0
+        self.bad_commands: list = []
+        self.diagnostics: list = []
+        node = probe.node
+        node.create_subscription(
+            EpisodeStatus,
+            "/panda_sim/episode_status",
+            self.statuses.append,
+            qos_profile_sensor_data,
+        )
+        node.create_subscription(
+            Float64MultiArray,
+            "/panda_sim/commands",
+            self._command,
+            qos_profile_sensor_data,
+        )
+        node.create_subscription(
+            DiagnosticArray,
+            "/diagnostics",
+            self.diagnostics.append,
+            qos_profile_sensor_data,
+        )
+
+    def _command(self, msg: Float64MultiArray) -> None:
+        self.commands += 1
+        if len(msg.data) != 9:
+            self.bad_commands.append(list(msg.data))
+
+    @property
+    def last(self):
+        return self.statuses[-1] if self.statuses else None
+
+    def ended(self) -> bool:
+        s = self.last
+        return s is not None and (s.success or s.step >= EPISODE_STEPS)
+
+    def status(self, name: str) -> DiagnosticStatus | None:
+        """The latest /diagnostics status called ``name``."""
+        for array in reversed(self.diagnostics):
+            for s in array.status:
+                if s.name == name:
+                    return s
+        return None
+
+
+def value(status: DiagnosticStatus, key: str) -> str:
+    return next(kv.value for kv in status.values if kv.key == key)
+
+
+def start_graph(
+    rust_node: RustNodeLauncher, mode: str, scenario: str, seed: int = SEED
+):
+    """The controller first (it listens when the simulator publishes its first state)."""
+    ik = rust_node(IK, "ik_baseline", args=["--ros-args", "-p", f"mode:={mode}"])
+    sim = rust_node(
+        SIM,
+        "panda_sim",
+        args=[
+            "--ros-args",
+            "-p",
+            "stepping_mode:=lockstep",
+            "-p",
+            f"scenario:={scenario}",
+            "-p",
+            f"seed:={seed}",
+        ],
+    )
+    return ik, sim
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("mode", MODES)
+def test_a_full_lockstep_episode_matches_the_in_process_run(
+    probe: Probe,
+    rust_node: RustNodeLauncher,
+    rust_binaries: RustBinaries,
+    mode: str,
+    scenario: str,
+) -> None:
+    ftc = str(rust_binaries.path(FTC))
+    watch = Watch(probe)
+    ik, sim = start_graph(rust_node, mode, scenario)
+    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), (
+        f"the episode did not end within {EPISODE_TIMEOUT_S} s; last status "
+        f"{watch.last}; {sim.describe()}\n{ik.describe()}"
+    )
+    last = watch.last
+    # The end of an episode persists (the simulator holds until a reset): let the diagnostics
+    # of both nodes catch up.
+    probe.spin_until(
+        lambda: (
+            (c := watch.status("ik_baseline: controller")) is not None
+            and int(value(c, "commands_sent")) >= min(last.step, EPISODE_STEPS)
+        ),
+        5.0,
+    )
+
+    # Commands flowed every step: lockstep takes one step per command, the controller sent one
+    # per step and none was dropped or refused.
+    controller = watch.status("ik_baseline: controller")
+    assert controller is not None, "no /diagnostics from ik_baseline"
+    assert value(controller, "mode") == mode
+    sent = int(value(controller, "commands_sent"))
+    end_step = last.step if last.success else EPISODE_STEPS
+    assert sent >= end_step, (sent, end_step)
+    assert value(controller, "commands_dropped") == "0", controller
+    assert value(controller, "refused_inputs") == "0", controller
+    # Every joint state was answered with the episode status of its own step (step and time
+    # exactly as in-process).
+    assert value(controller, "unmatched_status") == "0", controller
+    commands = watch.status("panda_sim: commands")
+    assert commands is not None, "no /diagnostics from panda_sim"
+    assert int(value(commands, "rejected")) == 0, commands
+    assert int(value(commands, "received")) >= end_step, commands
+    assert not watch.bad_commands, watch.bad_commands[:3]
+    # Best effort may lose a few samples, never most.
+    assert watch.commands >= 0.8 * end_step, (watch.commands, end_step)
+    steps = [s.step for s in watch.statuses if s.episode == last.episode]
+    assert steps == sorted(steps), "episode steps went backwards"
+
+    # The outcome is the in-process one for the same seed.
+    want = in_process(ftc, mode, scenario, SEED)
+    got = last.completion_time_s if last.success else None
+    print(f"{mode} / {scenario}: graph {got}, in-process {want}, {last.step} steps")
+    if want is None:
+        assert got is None, (
+            f"the graph opened the drawer at {got} s, in-process did not"
+        )
+    else:
+        assert got is not None, "in-process opened the drawer, the graph did not"
+        assert abs(got - want) <= 0.006, (got, want)  # ftc episode prints 2 decimals
+    assert ik.alive() and sim.alive()
+
+
+def test_the_fault_aware_mode_names_the_stuck_joint_on_diagnostics(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    watch = Watch(probe)
+    ik, _sim = start_graph(rust_node, "ik-fault-aware", "permanent")
+    started = time.monotonic()
+
+    def named() -> bool:
+        s = watch.status("ik_baseline: fault detector")
+        return s is not None and value(s, "failed_joints") == "panda_joint3"
+
+    assert probe.spin_until(named, 30.0), (
+        f"ik_baseline did not name panda_joint3 within 30 s: {watch.status('ik_baseline: fault detector')}; "
+        f"{ik.describe()}"
+    )
+    took = time.monotonic() - started
+    s = watch.status("ik_baseline: fault detector")
+    assert s.level == DiagnosticStatus.WARN
+    assert "panda_joint3" in s.message and "detected" in s.message, s.message
+    assert value(s, "detected_at_step").startswith("panda_joint3@"), s
+    step = int(value(s, "detected_at_step").split("@")[1])
+    assert step < 120, f"declared failed only at step {step}"
+    print(f"panda_joint3 declared failed at step {step}, seen {took:.2f} s after start")
+
+
+def test_a_healthy_arm_has_no_joint_declared_failed(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    watch = Watch(probe)
+    start_graph(rust_node, "ik-fault-aware", "no_fault")
+    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), watch.last
+    probe.spin_for(1.0)
+    s = watch.status("ik_baseline: fault detector")
+    assert s is not None
+    assert s.level == DiagnosticStatus.OK, s.message
+    assert value(s, "failed_joints") == "none"
+
+
+def test_a_bad_mode_is_refused_at_start_with_a_reason(
+    rust_node: RustNodeLauncher,
+) -> None:
+    proc = rust_node(
+        IK, "ik_baseline", args=["--ros-args", "-p", "mode:=ik-magic"], wait=False
+    )
+    assert proc.popen.wait(timeout=30) == 2
+    err = proc.stderr()
+    assert "ik-magic" in err and "ik-fault-aware" in err, err

@@ -1,0 +1,230 @@
+"""``ftc launch`` and ``ftc demo``: the graph as separate node processes, from the outside.
+
+``ftc launch`` starts panda_sim and the controller node next to the ``ftc`` binary (here
+``--bin-dir`` of the test build), follows the episode on the test's own ROS domain, and exits with
+the outcome: 0 opened, 1 not opened, 2 error, 130 interrupted. It must leave no child process and
+no node in the graph behind, on a normal end and on Ctrl-C (SIGINT).
+
+Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from rclpy.qos import qos_profile_sensor_data
+from ros_harness import REPO, Probe, RustBinaries, Target
+
+try:
+    from ftc_interfaces.msg import EpisodeStatus
+except ImportError:  # interface package not built into this venv
+    pytest.skip(
+        "ftc_interfaces not built: run scripts/build-interfaces.sh",
+        allow_module_level=True,
+    )
+
+FTC = Target("ftc-cli", "ftc")
+NODES = [Target("ftc-nodes", "panda_sim"), Target("ftc-nodes", "ik_baseline")]
+GRAPH_NODES = ["panda_sim", "ik_baseline", "ftc_launch"]
+TIMEOUT_S = 240.0
+
+
+@pytest.fixture
+def ftc(rust_binaries: RustBinaries) -> tuple[str, Path]:
+    """The ``ftc`` executable and the directory of the node binaries."""
+    bins = {t.name: rust_binaries.path(t) for t in NODES}
+    bin_dir = bins["panda_sim"].parent
+    assert bins["ik_baseline"].parent == bin_dir
+    return str(rust_binaries.path(FTC)), bin_dir
+
+
+def env_for(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update({"ROS_DISTRO": "jazzy", "ROS_DOMAIN_ID": str(domain)})
+    env.setdefault("RUST_LOG", "warn")
+    return env
+
+
+def launch_args(ftc, bin_dir: Path, domain: int, *extra: str) -> list[str]:
+    return [
+        ftc,
+        "launch",
+        "--bin-dir",
+        str(bin_dir),
+        "--domain-id",
+        str(domain),
+        *extra,
+    ]
+
+
+def child_pids(stderr: str) -> dict[str, int]:
+    """``started panda_sim (pid 123)`` lines of the launcher."""
+    return {
+        m[1]: int(m[2]) for m in re.finditer(r"started (\w+) \(pid (\d+)\)", stderr)
+    }
+
+
+def running(pid: int, name: str) -> bool:
+    """Whether process ``pid`` still runs binary ``name`` (not a zombie, not a reused pid)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return False
+    state = stat.rsplit(")", 1)[1].split()[0]
+    return state != "Z" and name.encode() in cmdline
+
+
+def assert_all_gone(probe: Probe, pids: dict[str, int]) -> None:
+    assert set(pids) == {"panda_sim", "ik_baseline"}, pids
+    left = [f"{n} ({p})" for n, p in pids.items() if running(p, n)]
+    assert not left, f"child processes left behind: {left}"
+    assert probe.spin_until(
+        lambda: not any(probe.has_node(n) for n in GRAPH_NODES), 10.0
+    ), f"nodes still in the graph: {probe.node_names()}"
+
+
+@pytest.mark.parametrize(
+    ("controller", "scenario", "code", "words"),
+    [
+        ("ik", "no_fault", 0, "drawer OPENED"),
+        ("ik", "permanent", 1, "drawer NOT opened"),
+    ],
+)
+def test_launch_exits_with_the_outcome_and_leaves_nothing_behind(
+    probe: Probe,
+    ftc,
+    controller: str,
+    scenario: str,
+    code: int,
+    words: str,
+) -> None:
+    exe, bin_dir = ftc
+    args = launch_args(exe, bin_dir, probe.domain, "--controller", controller)
+    args += ["--scenario", scenario, "--seed", "0", "--stepping", "lockstep"]
+    proc = subprocess.run(
+        args,
+        cwd=REPO,
+        env=env_for(probe.domain),
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        check=False,
+    )
+    assert proc.returncode == code, f"stdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
+    assert words in proc.stdout, proc.stdout
+    assert f"domain {probe.domain}" in proc.stdout, proc.stdout
+    rate = re.search(r", (\d+) steps/s", proc.stdout)
+    assert rate, proc.stdout
+    print(f"{controller} / {scenario}: {proc.stdout.strip()}")
+    assert_all_gone(probe, child_pids(proc.stderr))
+
+
+def test_ctrl_c_stops_the_graph_cleanly(probe: Probe, ftc) -> None:
+    exe, bin_dir = ftc
+    statuses: list = []
+    probe.node.create_subscription(
+        EpisodeStatus,
+        "/panda_sim/episode_status",
+        statuses.append,
+        qos_profile_sensor_data,
+    )
+    # Realtime: 8.3 s of episode, time enough to interrupt it.
+    args = launch_args(exe, bin_dir, probe.domain, "--controller", "ik-closed-loop")
+    args += ["--scenario", "no_fault", "--stepping", "realtime"]
+    proc = subprocess.Popen(
+        args,
+        cwd=REPO,
+        env=env_for(probe.domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert probe.spin_until(lambda: len(statuses) >= 10, 60.0), (
+            "no episode status from the launched graph"
+        )
+        assert probe.has_node("panda_sim") and probe.has_node("ik_baseline")
+        assert proc.poll() is None, "ftc launch ended before it was interrupted"
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+        took = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, f"stdout:\n{out}\nstderr:\n{err}"
+    assert "interrupted" in out, out
+    assert took < 10.0, f"stopping took {took:.1f} s"
+    pids = child_pids(err)
+    assert_all_gone(probe, pids)
+
+
+def test_errors_exit_2_with_a_reason(probe: Probe, ftc, tmp_path: Path) -> None:
+    exe, bin_dir = ftc
+    env = env_for(probe.domain)
+
+    def run(*a: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [exe, *a],
+            cwd=REPO,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=False,
+        )
+
+    empty = tmp_path / "no-binaries"
+    empty.mkdir()
+    for cmd in (["launch"], ["demo"]):
+        p = run(*cmd, "--bin-dir", str(empty))
+        assert p.returncode == 2, (cmd, p.stdout, p.stderr)
+        assert "cargo build --release --bins" in p.stderr, p.stderr
+        assert "panda_sim" in p.stderr or "ik_baseline" in p.stderr, p.stderr
+    p = run("launch", "--bin-dir", str(bin_dir), "--controller", "ik-magic")
+    assert p.returncode == 2 and "ik-magic" in p.stderr, p.stderr
+    p = run("launch", "--bin-dir", str(bin_dir), "--scenario", "no_such_scenario")
+    assert p.returncode == 2 and "no_such_scenario" in p.stderr, p.stderr
+    assert not any(probe.has_node(n) for n in GRAPH_NODES)
+
+
+def test_the_demo_runs_three_acts_over_the_graph(ftc) -> None:
+    exe, bin_dir = ftc
+    env = dict(os.environ)
+    env.pop("ROS_DOMAIN_ID", None)
+    env["ROS_DISTRO"] = "jazzy"
+    proc = subprocess.run(
+        [exe, "demo", "--bin-dir", str(bin_dir)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=3 * TIMEOUT_S,
+        check=False,
+    )
+    assert proc.returncode == 0, f"stdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
+    outcomes = re.findall(r"→ drawer (OPENED|NOT opened)", proc.stdout)
+    # Acts 1 and 2 are the paper's finding; act 3 is whatever the fault-aware IK does
+    # in-process for the same seed (the graph must not change it).
+    act3 = subprocess.run(
+        [exe, "episode", "--controller", "ik-fault-aware", "--scenario", "permanent"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        check=False,
+    )
+    assert act3.returncode in (0, 1), act3.stderr
+    want3 = "OPENED" if act3.returncode == 0 else "NOT opened"
+    assert outcomes == ["OPENED", "NOT opened", want3], proc.stdout
+    domains = re.findall(r"graph: domain (\d+), lockstep", proc.stdout)
+    assert len(set(domains)) == 3, f"the acts shared a domain: {domains}"
+    print(proc.stdout)
