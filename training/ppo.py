@@ -118,7 +118,7 @@ class Args:
     """publish progress over ROS 2 and offer each new best policy to a swap service"""
     ros_progress_topic: str = "/training/progress"
     """progress topic (ftc_interfaces/TrainingProgress, else std_msgs/String JSON)"""
-    ros_swap_service: str = "/ftc_controller/swap_policy"
+    ros_swap_service: str = "/ppo_policy/swap_policy"
     """SwapPolicy service called with each new best ONNX file (skipped if absent)"""
     progress_bar: bool = True
     """tqdm progress bar (--no-progress-bar: one log line per 10 iterations instead)"""

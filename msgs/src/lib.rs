@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 
 pub mod builtin_interfaces;
+pub mod definition;
 pub mod diagnostic_msgs;
 pub mod ftc_interfaces;
 pub mod rosgraph_msgs;

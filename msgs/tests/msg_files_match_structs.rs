@@ -79,7 +79,10 @@ impl Files {
         let standard = std::env::var_os("FTC_ROS_SHARE")
             .map(PathBuf::from)
             .or_else(|| Some(root.join("../.venv/share")))
-            .filter(|p| p.join("std_msgs/msg/Header.msg").is_file());
+            .filter(|p| p.join("std_msgs/msg/Header.msg").is_file())
+            // Without a venv: the copies compiled into the crate (which the
+            // next test compares with the installed files when there are some).
+            .or_else(|| Some(root.join("definitions")));
         Files {
             own: root.join("ftc_interfaces"),
             standard,
@@ -388,6 +391,37 @@ fn standard_types_match_the_installed_files() {
         checked.iter().all(|&c| c),
         "some standard .msg files are missing: {checked:?}"
     );
+}
+
+/// The copies in `msgs/definitions` (what `ftc_msgs::definition` compiles in
+/// and recordings carry) are the installed ROS 2 files, byte for byte.
+#[test]
+fn compiled_in_definitions_are_the_installed_files() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let Some(share) = std::env::var_os("FTC_ROS_SHARE")
+        .map(PathBuf::from)
+        .or_else(|| Some(root.join("../.venv/share")))
+        .filter(|p| p.join("std_msgs/msg/Header.msg").is_file())
+    else {
+        eprintln!("note: no ROS 2 share dir; compiled-in definitions not compared");
+        return;
+    };
+    for t in ftc_msgs::definition::KNOWN_TYPES {
+        if t.package == "ftc_interfaces" {
+            continue;
+        }
+        let installed = share
+            .join(t.package)
+            .join("msg")
+            .join(format!("{}.msg", t.name));
+        let installed = std::fs::read_to_string(&installed)
+            .unwrap_or_else(|e| panic!("{}: {e}", installed.display()));
+        assert_eq!(
+            ftc_msgs::definition::message_definition(*t),
+            Some(installed.as_str()),
+            "{t}"
+        );
+    }
 }
 
 #[test]
