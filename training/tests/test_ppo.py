@@ -1,6 +1,9 @@
 """PPO pieces: GAE by hand, the ONNX export round trip and its contract, a smoke run."""
 
 import json
+import os
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import onnx
@@ -89,3 +92,33 @@ def test_smoke_run_writes_outputs_and_repeats(tmp_path):
             assert (run / f).exists(), f
     for k in ("loss/policy", "loss/value", "reward/total", "loss/approx_kl"):
         assert rows[0][k] == rows[1][k], k
+
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def ftc_binary() -> Path:
+    """The `ftc` CLI, built like the ROS tests build their binaries (FTC_CARGO_PROFILE)."""
+    release = os.environ.get("FTC_CARGO_PROFILE", "dev") == "release"
+    cmd = ["cargo", "build", "-p", "ftc-cli", "--bin", "ftc"] + (["--release"] if release else [])
+    subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, timeout=1800)
+    return REPO / "target" / ("release" if release else "debug") / "ftc"
+
+
+def test_a_smoke_policy_passes_the_rust_runtime_checks(tmp_path):
+    """What the trainer exports loads in ftc-policy (the runtime the policy node uses): contract,
+    task version, shapes, probe; and runs a whole episode in the Rust core."""
+    args = ppo.parse_args(["--smoke", "--exp-name", "rt", "--run-dir", str(tmp_path)])
+    ppo.train(args)
+    policy = tmp_path / "rt" / "policy.onnx"
+    proc = subprocess.run(
+        [str(ftc_binary()), "episode", "--controller", str(policy), "--scenario", "permanent"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    # 0: opened, 1: not opened (a smoke policy is barely trained); anything else is a refusal.
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+    assert "drawer" in proc.stdout and "permanent" in proc.stdout, proc.stdout + proc.stderr
