@@ -70,6 +70,32 @@ impl Clone for OnnxPolicy {
     }
 }
 
+/// Runs one tract stage on a file from outside, turning an error or a
+/// panic inside tract (its parser and optimiser are not hardened against
+/// malformed graphs) into [`PolicyError::Tract`] for `stage`, so a bad file
+/// never takes the process down.
+fn unpanicked<T>(
+    path: &Path,
+    stage: &'static str,
+    f: impl FnOnce() -> TractResult<T>,
+) -> Result<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(result) => result.map_err(tract_err(path, stage)),
+        Err(payload) => Err(PolicyError::Tract {
+            path: path.to_path_buf(),
+            stage,
+            reason: format!(
+                "tract panicked: {}",
+                payload
+                    .downcast_ref::<String>()
+                    .map(String::as_str)
+                    .or_else(|| payload.downcast_ref::<&str>().copied())
+                    .unwrap_or("(no message)")
+            ),
+        }),
+    }
+}
+
 fn tract_err<'a>(
     path: &'a Path,
     stage: &'static str,
@@ -247,10 +273,26 @@ impl OnnxPolicy {
         let input_name = inputs[0].name.clone();
         let output_name = graph.output[0].name.clone();
 
+        // tract indexes its name table with the graph's output and panics if
+        // nothing produces it (found by `cargo fuzz run onnx_policy`).
+        let produced = graph
+            .node
+            .iter()
+            .flat_map(|n| &n.output)
+            .chain(graph.input.iter().map(|v| &v.name))
+            .chain(graph.initializer.iter().map(|t| &t.name))
+            .any(|name| *name == output_name);
+        if !produced {
+            return Err(PolicyError::Tract {
+                path: path.to_path_buf(),
+                stage: "parsing the graph",
+                reason: format!(
+                    "the graph's output {output_name:?} is produced by no node, input or initializer"
+                ),
+            });
+        }
         let dir = path.parent().and_then(Path::to_str);
-        let parsed = onnx
-            .parse(&proto, dir)
-            .map_err(tract_err(path, "parsing the graph"))?;
+        let parsed = unpanicked(path, "parsing the graph", || onnx.parse(&proto, dir))?;
         if !parsed.unresolved_inputs.is_empty() {
             return Err(PolicyError::Tract {
                 path: path.to_path_buf(),
@@ -258,15 +300,16 @@ impl OnnxPolicy {
                 reason: format!("unresolved inputs {:?}", parsed.unresolved_inputs),
             });
         }
-        let typed = parsed
-            .model
-            .with_input_fact(0, f32::fact([1, OBS_DIM]).into())
-            .map_err(tract_err(path, "pinning the input to [1, 23]"))?
-            .into_typed()
-            .map_err(tract_err(
-                path,
-                "typing the graph with its input pinned to [1, 23]",
-            ))?;
+        let typed = unpanicked(
+            path,
+            "typing the graph with its input pinned to [1, 23]",
+            || {
+                parsed
+                    .model
+                    .with_input_fact(0, f32::fact([1, OBS_DIM]).into())?
+                    .into_typed()
+            },
+        )?;
         // What tract infers, whatever the file declared.
         let out = typed
             .output_fact(0)
@@ -288,11 +331,9 @@ impl OnnxPolicy {
                 expected: format!("[1, {ACTION_DIM}]"),
             });
         }
-        let plan = typed
-            .into_optimized()
-            .map_err(tract_err(path, "optimising"))?
-            .into_runnable()
-            .map_err(tract_err(path, "planning"))?;
+        let plan = unpanicked(path, "optimising and planning", || {
+            typed.into_optimized()?.into_runnable()
+        })?;
         let state = plan
             .spawn()
             .map_err(tract_err(path, "creating the run state"))?;

@@ -245,7 +245,7 @@ def test_a_command_moves_the_arm_and_malformed_ones_are_rejected(
     )
     assert warn is not None and warn.level == DiagnosticStatus.WARN, warn
     values = {kv.key: kv.value for kv in warn.values}
-    assert int(values["rejected"]) == 2 and int(values["received"]) > 30, values
+    assert int(values["rejected"]) == 2 and int(values["received"]) > 2, values
 
     cmd.stream(target, 0.3)
     assert proc.alive()

@@ -24,6 +24,13 @@
 //! and after each reset, and re-publishes the current state every 0.5 s
 //! while no command comes (without stepping).
 //!
+//! At SIGTERM / Ctrl-C it prints its counters and one `panda_sim latency:`
+//! line: the sense→act latency of the whole run (publish of a state → the
+//! first command after it) with its quantiles, missed cycles and overruns,
+//! which `scripts/bench_latency.sh` reads. Service answers are cut to
+//! [`ftc_nodes::sim::MAX_RESPONSE_MESSAGE`] bytes (a fragmented DDS reply
+//! does not reach rclpy clients).
+//!
 //! ```text
 //! ROS_DISTRO=jazzy ROS_DOMAIN_ID=7 cargo run --release -p ftc-nodes --bin panda_sim -- \
 //!     --ros-args -p stepping_mode:=lockstep -p scenario:=permanent
@@ -129,6 +136,7 @@ fn main() -> anyhow::Result<()> {
     let mut next_tick = Instant::now() + period;
     let mut steps = 0_u64;
     let mut overruns = 0_u64;
+    let started = Instant::now();
     while !shutdown.requested() {
         let pass_start = Instant::now();
         // Parameters and services: between steps, never inside one.
@@ -226,11 +234,43 @@ fn main() -> anyhow::Result<()> {
         "panda_sim stopping after {steps} steps ({overruns} overruns), {received} commands \
          accepted, {rejected} rejected; sense->act p50 {p50:.3} ms, max {max:.3} ms"
     );
+    report_latency(&sim, steps, overruns, started.elapsed());
     // Every entity goes before the node and its context, so DDS removes
     // them cleanly and the node leaves the graph at once.
     drop((out, commands, inject, clear, load, reset));
     node.shutdown();
     Ok(())
+}
+
+/// The whole run's sense→act figures, one line on stdout for
+/// `scripts/bench_latency.sh`: time from the end of publishing a step's
+/// `/joint_states` to taking the controller's command for it, over every
+/// timed command since start (in µs, quantiles to 1 µs), the realtime
+/// steps taken before the controller answered (missed cycles) and their
+/// longest run, the steps the loop itself overran (skipped ahead), and the
+/// achieved step rate.
+fn report_latency(sim: &PandaSim, steps: u64, overruns: u64, elapsed: Duration) {
+    let h = sim.latency_histogram();
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    println!(
+        "panda_sim latency: commands {} p50_us {:.0} p90_us {:.0} p99_us {:.0} p999_us {:.0} \
+         max_us {:.0} mean_us {:.1} over_500us {} missed_cycles {} most_missed_in_a_row {} \
+         steps {} overruns {} seconds {:.1} rate_hz {:.1}",
+        h.count(),
+        us(h.quantile(0.5)),
+        us(h.quantile(0.9)),
+        us(h.quantile(0.99)),
+        us(h.quantile(0.999)),
+        us(h.max()),
+        us(h.mean()),
+        h.above(Duration::from_micros(500)),
+        sim.missed_cycles(),
+        sim.most_missed_in_a_row(),
+        steps,
+        overruns,
+        elapsed.as_secs_f64(),
+        steps as f64 / elapsed.as_secs_f64().max(1e-9),
+    );
 }
 
 /// The publishers, and when they last published.

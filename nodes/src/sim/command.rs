@@ -142,6 +142,11 @@ impl<'de> Deserialize<'de> for InlineValues {
     }
 }
 
+/// The seeded mutator of the fuzz replay tests (std only).
+#[cfg(test)]
+#[path = "../../../fuzz/mutate.rs"]
+mod fuzz_mutate;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,6 +177,83 @@ mod tests {
             let msg = cmd.targets().unwrap_err().to_string();
             assert!(msg.contains(&format!("got {n}")), "{msg}");
         }
+    }
+
+    /// The committed fuzz seeds (`fuzz/seeds/joint_command/`, written by
+    /// hand as `std_msgs/Float64MultiArray` CDR) decode as they say, and
+    /// 3,000 seeded mutations of them decode or fail without a panic; what
+    /// decodes is refused exactly when it is not nine finite values. The
+    /// stable-Rust counterpart of `cargo fuzz run joint_command`.
+    #[test]
+    fn fuzz_seeds_and_their_mutants_decode_or_fail_cleanly() {
+        use super::fuzz_mutate as mutate;
+        use byteorder::{BigEndian, LittleEndian};
+
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/seeds/joint_command");
+        let seed = |name: &str| std::fs::read(dir.join(name)).unwrap();
+        let decode =
+            |b: &[u8]| cdr_encoding::from_bytes::<JointCommand, LittleEndian>(b).map(|(c, _)| c);
+        assert_eq!(
+            decode(&seed("nine_targets.cdr"))
+                .unwrap()
+                .targets()
+                .unwrap()[3],
+            -2.356
+        );
+        assert_eq!(
+            decode(&seed("empty.cdr")).unwrap().targets(),
+            Err(CommandError::Length { got: 0 })
+        );
+        assert_eq!(
+            decode(&seed("ten_values_with_layout.cdr"))
+                .unwrap()
+                .targets(),
+            Err(CommandError::Length { got: 10 })
+        );
+        let huge = decode(&seed("huge_values.cdr")).unwrap();
+        assert!(
+            huge.targets().is_ok(),
+            "huge but finite targets decode (the drivers clamp them)"
+        );
+
+        let failures = std::env::temp_dir().join(format!(
+            "ftc-replay-failures-command-{}",
+            std::process::id()
+        ));
+        let (mut accepted, mut refused, mut undecodable) = (0, 0, 0);
+        mutate::replay(&dir, 3000, 0xc0de, &failures, |data| {
+            let decoded = [
+                cdr_encoding::from_bytes::<JointCommand, LittleEndian>(data).map(|(c, _)| c),
+                cdr_encoding::from_bytes::<JointCommand, BigEndian>(data).map(|(c, _)| c),
+            ];
+            for cmd in decoded {
+                match cmd {
+                    Ok(cmd) => {
+                        let well_formed = cmd.data.len() == NUM_JOINTS
+                            && cmd.data.stored().iter().all(|v| v.is_finite());
+                        match cmd.targets() {
+                            Ok(t) => {
+                                assert!(well_formed && t.iter().all(|v| v.is_finite()));
+                                accepted += 1;
+                            }
+                            Err(e) => {
+                                assert!(!well_formed && !e.to_string().is_empty());
+                                refused += 1;
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        assert!(!e.to_string().is_empty());
+                        undecodable += 1;
+                    }
+                }
+            }
+        });
+        assert!(
+            accepted > 50 && refused > 50 && undecodable > 50,
+            "{accepted} accepted, {refused} refused, {undecodable} undecodable"
+        );
     }
 
     #[test]

@@ -1,4 +1,6 @@
-//! A window of recent sense→act latencies, without allocation.
+//! Sense→act latencies without allocation on the control path: a window of
+//! the recent ones (for `/diagnostics`) and a histogram of all of them since
+//! start (for the benchmark, `scripts/bench_latency.sh`).
 
 use std::time::Duration;
 
@@ -56,6 +58,94 @@ impl LatencyWindow {
     }
 }
 
+/// Width of a [`LatencyHistogram`] bin.
+pub const BIN: Duration = Duration::from_micros(1);
+/// Bins of a [`LatencyHistogram`]: 1 µs each up to 20 ms; longer ones are
+/// counted as overflow (and still set the maximum).
+pub const BINS: usize = 20_000;
+
+/// Every latency since start, in 1 µs bins up to 20 ms. The bins are
+/// allocated once, at construction; [`LatencyHistogram::push`] never allocates.
+#[derive(Clone, Debug)]
+pub struct LatencyHistogram {
+    counts: Box<[u32]>,
+    overflow: u64,
+    total: u64,
+    sum: Duration,
+    max: Duration,
+}
+
+impl Default for LatencyHistogram {
+    fn default() -> Self {
+        Self {
+            counts: vec![0; BINS].into_boxed_slice(),
+            overflow: 0,
+            total: 0,
+            sum: Duration::ZERO,
+            max: Duration::ZERO,
+        }
+    }
+}
+
+impl LatencyHistogram {
+    /// Adds one latency.
+    pub fn push(&mut self, d: Duration) {
+        let bin = (d.as_nanos() / BIN.as_nanos()) as usize;
+        match self.counts.get_mut(bin) {
+            Some(c) => *c = c.saturating_add(1),
+            None => self.overflow += 1,
+        }
+        self.total += 1;
+        self.sum += d;
+        self.max = self.max.max(d);
+    }
+
+    /// Number of latencies.
+    pub fn count(&self) -> u64 {
+        self.total
+    }
+
+    /// Longest latency.
+    pub fn max(&self) -> Duration {
+        self.max
+    }
+
+    /// Mean latency (zero when empty).
+    pub fn mean(&self) -> Duration {
+        match u32::try_from(self.total) {
+            Ok(0) => Duration::ZERO,
+            Ok(n) => self.sum / n,
+            Err(_) => Duration::from_secs_f64(self.sum.as_secs_f64() / self.total as f64),
+        }
+    }
+
+    /// The `q`-quantile (`q` in [0, 1]): the upper edge of the bin holding
+    /// it, so at most one bin (1 µs) above the true value; the maximum if it falls
+    /// beyond the last bin; zero when empty.
+    pub fn quantile(&self, q: f64) -> Duration {
+        if self.total == 0 {
+            return Duration::ZERO;
+        }
+        let rank = ((q.clamp(0.0, 1.0) * self.total as f64).ceil() as u64).max(1);
+        let mut seen = 0_u64;
+        for (i, &c) in self.counts.iter().enumerate() {
+            seen += u64::from(c);
+            if seen >= rank {
+                return (BIN * (i as u32 + 1)).min(self.max);
+            }
+        }
+        self.max
+    }
+
+    /// How many latencies exceeded `limit` (to the bin: those in the bin
+    /// holding `limit` count as within it).
+    pub fn above(&self, limit: Duration) -> u64 {
+        let first = (limit.as_nanos() / BIN.as_nanos()) as usize + 1;
+        let counted: u64 = self.counts.iter().skip(first).map(|&c| u64::from(c)).sum();
+        counted + self.overflow
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,5 +163,27 @@ mod tests {
         }
         assert_eq!(w.len(), WINDOW);
         assert_eq!(w.p50_max_ms(), (0.5, 0.5));
+    }
+
+    #[test]
+    fn histogram_quantiles_are_within_a_bin() {
+        let mut h = LatencyHistogram::default();
+        assert_eq!(h.quantile(0.5), Duration::ZERO);
+        // 1..=1000 µs, each once, plus one beyond the last bin.
+        for us in 1..=1000 {
+            h.push(Duration::from_micros(us) - Duration::from_nanos(500));
+        }
+        h.push(Duration::from_millis(50));
+        assert_eq!(h.count(), 1001);
+        assert_eq!(h.quantile(0.5), Duration::from_micros(501));
+        assert_eq!(h.quantile(0.99), Duration::from_micros(991));
+        assert_eq!(h.quantile(1.0), Duration::from_millis(50));
+        assert_eq!(h.max(), Duration::from_millis(50));
+        assert_eq!(h.above(Duration::from_micros(500)), 500);
+        let mean = h.mean().as_secs_f64();
+        assert!(
+            (mean - (500.5e-6 * 1000.0 + 0.05) / 1001.0).abs() < 1e-6,
+            "{mean}"
+        );
     }
 }

@@ -15,7 +15,8 @@ mod latency;
 mod panda;
 
 pub use command::{CommandError, InlineValues, JointCommand};
-pub use latency::LatencyWindow;
+pub use latency::{LatencyHistogram, LatencyWindow};
 pub use panda::{
-    load_scenario, CommandOutcome, PandaSim, SimSettings, SteppingMode, REJECTION_WARN_HOLD,
+    bound_message, load_scenario, CommandOutcome, PandaSim, SimSettings, SteppingMode,
+    MAX_RESPONSE_MESSAGE, REJECTION_WARN_HOLD,
 };

@@ -34,7 +34,7 @@ use ftc_msgs::{
 use super::{
     command::{CommandError, JointCommand},
     faults::{fault_status, joint_fault, Active, Configured},
-    latency::LatencyWindow,
+    latency::{LatencyHistogram, LatencyWindow},
 };
 use crate::{
     diagnostics::{overwrite, KeyId, StatusId},
@@ -172,6 +172,18 @@ pub struct PandaSim {
     last_rejected_at: Option<Instant>,
     state_published_at: Option<Instant>,
     latency: LatencyWindow,
+    /// Every sense→act latency since start (the benchmark's figures).
+    latency_histogram: LatencyHistogram,
+    /// Realtime steps taken before any command came for the previous
+    /// state, while a controller was commanding.
+    missed_cycles: u64,
+    /// The last cycle was missed: the next command may be the late answer
+    /// to an older state, so its latency is not recorded.
+    after_miss: bool,
+    /// Missed cycles in a row now, and the longest such run (the real
+    /// robot stops after more than 20).
+    missed_in_a_row: u64,
+    most_missed_in_a_row: u64,
     joint_states: SharedBuffer<JointState>,
     drawer: SharedBuffer<JointState>,
     status: SharedBuffer<EpisodeStatus>,
@@ -242,6 +254,11 @@ impl PandaSim {
             last_rejected_at: None,
             state_published_at: None,
             latency: LatencyWindow::default(),
+            latency_histogram: LatencyHistogram::default(),
+            missed_cycles: 0,
+            after_miss: false,
+            missed_in_a_row: 0,
+            most_missed_in_a_row: 0,
             joint_states: SharedBuffer::new(JointState::with_names(&joint_names)),
             drawer: SharedBuffer::new(drawer),
             status: SharedBuffer::new(EpisodeStatus {
@@ -269,8 +286,15 @@ impl PandaSim {
         match cmd.targets() {
             Ok(targets) => {
                 self.received += 1;
+                // The first command after a state was published answers it
+                // (a command carries no stamp to match it exactly); after a
+                // missed cycle it may be a late answer, so it is not timed.
                 if let Some(at) = self.state_published_at.take() {
-                    self.latency.push(now.saturating_duration_since(at));
+                    if !std::mem::take(&mut self.after_miss) {
+                        let latency = now.saturating_duration_since(at);
+                        self.latency.push(latency);
+                        self.latency_histogram.push(latency);
+                    }
                 }
                 self.latest = Some(targets);
                 self.last_command_at = Some(now);
@@ -316,6 +340,19 @@ impl PandaSim {
             self.held_by_watchdog = true;
             self.events = true;
             self.env.hold_position();
+        }
+        // After the end of an episode the arm holds, but a controller that
+        // still answers every state still closes the loop: keep counting.
+        let commanding = self.latest.is_some() && !self.held_by_watchdog;
+        if commanding && self.state_published_at.is_some() {
+            // No command since the last state: this step goes on with the
+            // previous targets (the deadline of that cycle was missed).
+            self.missed_cycles += 1;
+            self.after_miss = true;
+            self.missed_in_a_row += 1;
+            self.most_missed_in_a_row = self.most_missed_in_a_row.max(self.missed_in_a_row);
+        } else {
+            self.missed_in_a_row = 0;
         }
         let targets = if self.held_by_watchdog {
             None
@@ -369,6 +406,7 @@ impl PandaSim {
         self.over = false;
         self.physics_failed = false;
         self.state_published_at = None;
+        self.after_miss = false;
         self.events = true;
         let status = self.status.get_mut();
         status.seed = seed;
@@ -383,6 +421,12 @@ impl PandaSim {
     /// `InjectFault`: a fault on one joint, now, for this episode (a reset
     /// applies the scenario's faults again).
     pub fn inject_fault(&mut self, req: &InjectFaultRequest) -> InjectFaultResponse {
+        let mut resp = self.configure_fault(req);
+        bound_message(&mut resp.message);
+        resp
+    }
+
+    fn configure_fault(&mut self, req: &InjectFaultRequest) -> InjectFaultResponse {
         let names = self.joint_names.each_ref().map(String::as_str);
         let cmd = match parse_inject_fault(req, &names) {
             Ok(cmd) => cmd,
@@ -435,7 +479,7 @@ impl PandaSim {
     /// `LoadScenario`: the scenario of the following episodes (from the next
     /// reset).
     pub fn load_scenario(&mut self, req: &LoadScenarioRequest) -> LoadScenarioResponse {
-        match self.set_next_scenario(&req.scenario) {
+        let mut resp = match self.set_next_scenario(&req.scenario) {
             Ok(n) => LoadScenarioResponse {
                 success: true,
                 message: format!(
@@ -447,16 +491,20 @@ impl PandaSim {
                 success: false,
                 message: e,
             },
-        }
+        };
+        bound_message(&mut resp.message);
+        resp
     }
 
     /// `ResetEpisode`: optionally switch scenario, then reset with the seed.
     pub fn reset_episode(&mut self, req: &ResetEpisodeRequest) -> ResetEpisodeResponse {
         if !req.scenario.trim().is_empty() {
             if let Err(e) = self.set_next_scenario(&req.scenario) {
+                let mut message = format!("not reset: {e}");
+                bound_message(&mut message);
                 return ResetEpisodeResponse {
                     success: false,
-                    message: format!("not reset: {e}"),
+                    message,
                 };
             }
         }
@@ -759,6 +807,48 @@ impl PandaSim {
     pub fn latency(&self) -> &LatencyWindow {
         &self.latency
     }
+
+    /// Every sense→act latency since start: from publishing a state to the
+    /// first command after it, for the cycles that were not missed (see
+    /// [`PandaSim::missed_cycles`]) and did not follow a missed one.
+    pub fn latency_histogram(&self) -> &LatencyHistogram {
+        &self.latency_histogram
+    }
+
+    /// Realtime steps taken while no command had come since the previous
+    /// step's state, with a controller commanding: the cycles whose
+    /// deadline (one period) the loop missed.
+    pub fn missed_cycles(&self) -> u64 {
+        self.missed_cycles
+    }
+
+    /// The longest run of consecutive missed cycles.
+    pub fn most_missed_in_a_row(&self) -> u64 {
+        self.most_missed_in_a_row
+    }
+}
+
+/// Longest `message` of a service response, in bytes. A bad request can
+/// make an error long (it quotes the bad value: a 5,000-character joint
+/// name, a long path); a response that RustDDS has to fragment (above about
+/// 1.2 kB on loopback) never reaches an rclpy (Fast DDS) client, and the
+/// replies after it to that client stall too (found by
+/// tests/ros/test_malformed_inputs.py). So messages are cut to this length.
+pub const MAX_RESPONSE_MESSAGE: usize = 800;
+
+/// Cuts `message` to [`MAX_RESPONSE_MESSAGE`] bytes (on a character
+/// boundary), saying how long it was.
+pub fn bound_message(message: &mut String) {
+    if message.len() <= MAX_RESPONSE_MESSAGE {
+        return;
+    }
+    let total = message.len();
+    let mut cut = MAX_RESPONSE_MESSAGE - 48;
+    while !message.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    message.truncate(cut);
+    let _ = write!(message, "... (cut, {total} bytes in all)");
 }
 
 fn unit(joint: usize) -> &'static str {
@@ -880,6 +970,77 @@ mod tests {
         s.on_command(&offset_targets(&s, 0, 0.1), late);
         s.step_realtime(late);
         assert!(!s.held_by_watchdog());
+    }
+
+    #[test]
+    fn sense_to_act_latency_is_recorded_for_answers_and_late_ones_count_as_missed() {
+        let mut s = sim(SteppingMode::Realtime);
+        let t0 = Instant::now();
+        let ms = Duration::from_millis;
+        let us = Duration::from_micros;
+        let cmd = offset_targets(&s, 0, 0.1);
+        // Before any controller commands, unanswered states are not misses.
+        s.state_published(t0);
+        s.step_realtime(t0 + ms(1));
+        assert_eq!(s.missed_cycles(), 0);
+        // Publish, answer 300 µs later: one latency; a second command in the
+        // same cycle is not timed.
+        s.state_published(t0 + ms(1));
+        s.on_command(&cmd, t0 + ms(1) + us(300));
+        s.on_command(&cmd, t0 + ms(1) + us(350));
+        s.step_realtime(t0 + ms(2));
+        s.state_published(t0 + ms(2));
+        assert_eq!(s.latency_histogram().count(), 1);
+        assert_eq!(s.latency_histogram().max(), us(300));
+        // The next state goes unanswered for its cycle: a missed cycle; the
+        // first command after it may be the late answer, so it is not timed.
+        s.step_realtime(t0 + ms(3));
+        s.state_published(t0 + ms(3));
+        assert_eq!(s.missed_cycles(), 1);
+        s.on_command(&cmd, t0 + ms(3) + us(100));
+        s.on_command(&cmd, t0 + ms(3) + us(200));
+        assert_eq!(s.latency_histogram().count(), 1);
+        // Back in step: the next cycles are timed again, none missed.
+        for k in 4..10 {
+            s.step_realtime(t0 + ms(k));
+            s.state_published(t0 + ms(k));
+            s.on_command(&cmd, t0 + ms(k) + us(400));
+        }
+        assert_eq!(s.missed_cycles(), 1);
+        assert_eq!(s.most_missed_in_a_row(), 1);
+        assert_eq!(s.latency_histogram().count(), 7);
+        assert_eq!(s.latency_histogram().max(), us(400));
+        assert_eq!(s.command_counts(), (10, 0));
+    }
+
+    #[test]
+    fn long_service_answers_are_cut_so_dds_does_not_fragment_them() {
+        let mut s = sim(SteppingMode::Realtime);
+        let joint = "é".repeat(3000);
+        let resp = s.inject_fault(&InjectFaultRequest {
+            joint: joint.clone(),
+            model: "locked".into(),
+            schedule: "always".into(),
+            ..InjectFaultRequest::default()
+        });
+        assert!(!resp.success);
+        assert!(
+            resp.message.len() <= MAX_RESPONSE_MESSAGE,
+            "{}",
+            resp.message.len()
+        );
+        assert!(
+            resp.message.starts_with("unknown joint \"éé"),
+            "{}",
+            resp.message
+        );
+        assert!(resp.message.ends_with(" bytes in all)"), "{}", resp.message);
+        let path = format!("/tmp/{}/x.yaml", "d".repeat(2000));
+        let resp = s.load_scenario(&LoadScenarioRequest { scenario: path });
+        assert!(!resp.success && resp.message.len() <= MAX_RESPONSE_MESSAGE);
+        let mut short = "a short answer".to_owned();
+        bound_message(&mut short);
+        assert_eq!(short, "a short answer");
     }
 
     #[test]
