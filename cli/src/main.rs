@@ -4,6 +4,8 @@
 //! Exit status: 0 success (drawer opened), 1 drawer not opened, 2 error,
 //! 130 interrupted (Ctrl-C during `launch` / `demo`).
 
+mod report;
+
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -13,8 +15,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use ftc_core::config::TaskConfig;
 use ftc_core::controller::{run_episode, Controller, IkBaseline, IkBaselineConfig, IkMode};
 use ftc_core::env::{DrawerEnv, FaultPlan};
-use ftc_core::eval;
-use ftc_core::fault::{Scenario, PAPER_SCENARIOS};
+use ftc_core::fault::Scenario;
 use ftc_nodes::launch::{
     self, ControllerChoice, DomainChoice, LaunchOptions, LaunchReport, Outcome, Stepping,
 };
@@ -47,6 +48,16 @@ enum Command {
         /// Reset seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Move the scenario's faults to this joint (e.g. panda_joint5).
+        #[arg(long)]
+        fault_joint: Option<String>,
+        /// Replace the scenario's fault model: paper | locked | limp | weak | weak:S | stuck_at:V.
+        #[arg(long)]
+        fault_model: Option<String>,
+        /// Write every control step as CSV here (joints, targets, TCP from
+        /// the kinematics, desired IK path, drawer, fault flags).
+        #[arg(long)]
+        trace: Option<PathBuf>,
     },
     /// Evaluates a controller over fault scenarios (the paper's table).
     Eval {
@@ -56,6 +67,13 @@ enum Command {
         /// `paper` (the five scenarios of the paper) or a comma-separated list of names/files.
         #[arg(long, default_value = "paper")]
         scenarios: String,
+        /// Move the faults to this joint, a comma-separated list, or `all`
+        /// (each scenario once per arm joint); default: as in the scenario files (panda_joint3).
+        #[arg(long, visible_alias = "joints")]
+        fault_joint: Option<String>,
+        /// Replace the fault model: paper | locked | limp | weak | weak:S | stuck_at:V.
+        #[arg(long)]
+        fault_model: Option<String>,
         /// Episodes per scenario.
         #[arg(long, default_value_t = 100)]
         episodes: usize,
@@ -72,6 +90,38 @@ enum Command {
         #[arg(long)]
         md: Option<PathBuf>,
     },
+    /// All controllers side by side over the fault matrix (every arm joint
+    /// × fault models × the paper's schedules), each cell compared with the
+    /// oracle fault-aware IK; writes <out>.md, <out>.csv, <out>.json.
+    Report {
+        /// Comma-separated controllers (IK modes and policy files).
+        #[arg(
+            long,
+            default_value = "policies/default.onnx,ik,ik-closed-loop,ik-fault-aware,ik-fault-aware-oracle"
+        )]
+        controllers: String,
+        /// `all` (the seven arm joints) or a comma-separated list.
+        #[arg(long, default_value = "all")]
+        joints: String,
+        /// Comma-separated fault models: paper | locked | limp | weak | weak:S | stuck_at:V.
+        #[arg(long, default_value = "paper,locked,limp,weak")]
+        models: String,
+        /// Episodes per cell.
+        #[arg(long, default_value_t = 20)]
+        episodes: usize,
+        /// Episodes per cell in the paper's five cells (default: --episodes).
+        #[arg(long)]
+        paper_episodes: Option<usize>,
+        /// Base seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output path without extension.
+        #[arg(long, default_value = "results/report")]
+        out: PathBuf,
+        /// The machine, in words, for the report's header.
+        #[arg(long, default_value = "not stated")]
+        machine: String,
+    },
     /// The fault campaign: random fault schedules under random actions;
     /// checks NaN, joint and speed limits and clean episode ends.
     Campaign {
@@ -87,7 +137,8 @@ enum Command {
     /// Shows a live status line; exits 0 if the drawer opened, 1 if not,
     /// 2 on an error, 130 on Ctrl-C.
     Launch {
-        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle
+        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a
+        /// policy file (*.onnx, run by the ppo_policy node)
         #[arg(long, default_value = "ik")]
         controller: String,
         /// A scenario name from assets/scenarios or a scenario file.
@@ -112,10 +163,12 @@ enum Command {
         #[arg(long)]
         log_dir: Option<PathBuf>,
     },
-    /// The paper's finding over the ROS 2 graph, in three acts (each a
+    /// The paper's finding over the ROS 2 graph, in four acts (each a
     /// lockstep `launch` on its own domain): the paper's IK opens the
     /// drawer; the same IK fails with panda_joint3 stuck at 0 rad; the
-    /// fault-aware IK opens it under the same fault.
+    /// shipped PPO policy (policies/default.onnx, run by the /ppo_policy
+    /// node) opens it under the same fault; and the fault-aware IK, for
+    /// comparison, under the same fault.
     Demo {
         /// Reset seed.
         #[arg(long, default_value_t = 0)]
@@ -193,8 +246,18 @@ fn episode(
     scenario_name: &str,
     seed: u64,
 ) -> Result<ftc_core::task::EpisodeStats> {
+    episode_in(cfg, controller_name, &scenario(cfg, scenario_name)?, seed)
+}
+
+/// One episode of an already built scenario.
+fn episode_in(
+    cfg: &Arc<TaskConfig>,
+    controller_name: &str,
+    scenario: &Scenario,
+    seed: u64,
+) -> Result<ftc_core::task::EpisodeStats> {
     let mut env = DrawerEnv::new(Arc::clone(cfg))?;
-    env.set_fault_plan(FaultPlan::Scenario(scenario(cfg, scenario_name)?));
+    env.set_fault_plan(FaultPlan::Scenario(scenario.clone()));
     env.reset(seed);
     let (mut c, oracle) = controller(cfg, controller_name)?;
     Ok(run_episode(&mut env, c.as_mut(), oracle))
@@ -233,85 +296,98 @@ fn run() -> Result<ExitCode> {
             controller,
             scenario,
             seed,
+            fault_joint,
+            fault_model,
+            trace,
         } => {
-            let s = episode(&cfg, &controller, &scenario, seed)?;
-            println!("{controller} / {scenario} / seed {seed}: {}", describe(&s));
+            let s = if fault_joint.is_some() || fault_model.is_some() || trace.is_some() {
+                let sc = report::eval_scenarios(
+                    &cfg,
+                    &scenario,
+                    fault_joint.as_deref(),
+                    fault_model.as_deref(),
+                )?;
+                let sc = sc.first().context("no scenario")?;
+                match &trace {
+                    Some(path) => report::trace_command(&cfg, &controller, sc, seed, path)?,
+                    None => episode_in(&cfg, &controller, sc, seed)?,
+                }
+            } else {
+                episode(&cfg, &controller, &scenario, seed)?
+            };
+            let fault = match (&fault_joint, &fault_model) {
+                (None, None) => String::new(),
+                (j, m) => format!(
+                    " ({}{})",
+                    j.as_deref().unwrap_or(""),
+                    m.as_deref().map(|m| format!(" {m}")).unwrap_or_default()
+                ),
+            };
+            println!(
+                "{controller} / {scenario}{fault} / seed {seed}: {}",
+                describe(&s)
+            );
             if !s.success {
                 return Ok(ExitCode::from(1));
             }
         }
         Command::Eval {
-            controller: name,
+            controller,
             scenarios,
+            fault_joint,
+            fault_model,
             episodes,
             seed,
             json,
             csv,
             md,
-        } => {
-            let list: Vec<Scenario> = if scenarios == "paper" {
-                PAPER_SCENARIOS
-                    .iter()
-                    .map(|n| scenario(&cfg, n))
-                    .collect::<Result<_>>()?
-            } else {
-                scenarios
-                    .split(',')
-                    .map(|n| scenario(&cfg, n.trim()))
-                    .collect::<Result<_>>()?
-            };
-            let (_, oracle) = controller(&cfg, &name)?;
-            let started = std::time::Instant::now();
-            // A policy is loaded and checked once; each worker gets a clone
-            // (shared optimised plan, its own run state).
-            let policy = if name.ends_with(".onnx") {
-                let p = policy_controller(&cfg, &name)?;
-                let pol = p.policy();
-                eprintln!(
-                    "policy {}: sha256 {}, loaded, checked and optimised in {:.1} ms, trained with {}",
-                    pol.path().display(),
-                    pol.sha256(),
-                    pol.load_time().as_secs_f64() * 1e3,
-                    pol.contract().trained_with
-                );
-                Some(std::sync::Mutex::new(p))
-            } else {
-                None
-            };
-            let make = || -> ftc_core::error::Result<Box<dyn Controller>> {
-                if let Some(p) = &policy {
-                    let p = p.lock().unwrap_or_else(|e| e.into_inner());
-                    return Ok(Box::new(p.clone()));
-                }
-                let mode = IkMode::from_name(&name)?;
-                Ok(Box::new(IkBaseline::new(
-                    mode,
-                    IkBaselineConfig::shipped()?,
-                    Arc::clone(&cfg),
-                )?))
-            };
-            let rows = eval::evaluate(&cfg, &make, oracle, &list, episodes, seed)?;
-            let secs = started.elapsed().as_secs_f64();
-            let table = eval::to_markdown(&name, &rows);
-            print!("{table}");
-            println!(
-                "{} episodes in {secs:.1} s ({:.1} episodes/s, in-process)",
-                episodes * list.len(),
-                (episodes * list.len()) as f64 / secs
-            );
-            if let Some(p) = json {
-                let doc = serde_json::json!({ "controller": name, "seed": seed, "episodes": episodes, "scenarios": rows });
-                std::fs::write(&p, serde_json::to_string_pretty(&doc)?)
-                    .with_context(|| format!("writing {}", p.display()))?;
-            }
-            if let Some(p) = csv {
-                std::fs::write(&p, eval::to_csv(&name, &rows))
-                    .with_context(|| format!("writing {}", p.display()))?;
-            }
-            if let Some(p) = md {
-                std::fs::write(&p, table).with_context(|| format!("writing {}", p.display()))?;
-            }
-        }
+        } => report::eval_command(
+            &cfg,
+            report::EvalArgs {
+                controller,
+                scenarios,
+                fault_joint,
+                fault_model,
+                episodes,
+                seed,
+                json,
+                csv,
+                md,
+            },
+        )?,
+        Command::Report {
+            controllers,
+            joints,
+            models,
+            episodes,
+            paper_episodes,
+            seed,
+            out,
+            machine,
+        } => report::report_command(
+            &cfg,
+            report::ReportArgs {
+                controllers,
+                joints,
+                models,
+                episodes,
+                paper_episodes,
+                seed,
+                out,
+                machine,
+                command_line: std::env::args()
+                    .map(|a| {
+                        let a = a.replace('\'', "");
+                        if a.contains(' ') {
+                            format!("'{a}'")
+                        } else {
+                            a
+                        }
+                    })
+                    .collect::<Vec<_>>()
+                    .join(" "),
+            },
+        )?,
         Command::Campaign { episodes, seed } => {
             let started = std::time::Instant::now();
             let r = ftc_core::campaign::run_campaign(&cfg, episodes, seed)?;
@@ -363,20 +439,16 @@ fn run() -> Result<ExitCode> {
             ..
         } => {
             println!("ftc demo: a Franka Panda must open a drawer (FACTS: success = drawer open > 0.37 m within 8.3 s).\n");
-            let acts = [
-                ("1. The paper's IK (trajectory solved with the nominal model, played open loop), no fault", "ik", "no_fault"),
-                ("2. The same IK with panda_joint3 stuck at 0 rad (the paper's finding: it fails)", "ik", "permanent"),
-                ("3. The fault-aware IK with the failed joint's Jacobian column removed (oracle knowledge)", "ik-fault-aware-oracle", "permanent"),
-            ];
             let mut outcomes = Vec::new();
-            for (title, c, s) in acts {
-                let stats = episode(&cfg, c, s, seed)?;
+            for (title, c, s) in DEMO_ACTS {
+                let stats = episode(&cfg, &demo_controller(c), s, seed)?;
                 println!("{title}\n   → {}\n", describe(&stats));
                 outcomes.push(stats.success);
             }
             if !outcomes[0] {
                 bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
             }
+            demo_verdict(&outcomes, seed);
         }
         Command::Demo {
             seed,
@@ -392,8 +464,9 @@ fn run() -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The acts of the graph demo: title, controller, scenario.
-const DEMO_ACTS: [(&str, &str, &str); 3] = [
+/// The acts of the demo: title, controller (`policy`: the shipped
+/// policy, see [`demo_controller`]), scenario.
+const DEMO_ACTS: [(&str, &str, &str); 4] = [
     (
         "1. The paper's IK (trajectory solved with the nominal model, played open loop), no fault",
         "ik",
@@ -405,18 +478,33 @@ const DEMO_ACTS: [(&str, &str, &str); 3] = [
         "permanent",
     ),
     (
-        "3. The fault-aware IK (detects the stuck joint from its own tracking error and drops its Jacobian column), same fault",
+        "3. The shipped PPO policy (policies/default.onnx, trained with faults; the fault stays hidden from it), same fault",
+        "policy",
+        "permanent",
+    ),
+    (
+        "4. For comparison, the fault-aware IK (detects the stuck joint from its own tracking error and drops its Jacobian column), same fault",
         "ik-fault-aware",
         "permanent",
     ),
 ];
+
+/// A demo act's controller as `ftc episode` / `launch` take it: `policy` is
+/// the shipped policy file, `policies/default.onnx` beside the assets.
+fn demo_controller(c: &str) -> String {
+    if c != "policy" {
+        return c.to_owned();
+    }
+    let p = ftc_core::assets::assets_dir().join("../policies/default.onnx");
+    p.canonicalize().unwrap_or(p).display().to_string()
+}
 
 /// `ftc demo`: the three acts, each a lockstep launch of the graph on a
 /// domain of its own.
 fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Result<ExitCode> {
     let bin_dir = node_bin_dir(bin_dir)?;
     for (_, c, _) in DEMO_ACTS {
-        launch::check_binaries(&bin_dir, &ControllerChoice::parse(c)?).context(
+        launch::check_binaries(&bin_dir, &ControllerChoice::parse(&demo_controller(c))?).context(
             "ftc demo runs the ROS 2 graph: build the node binaries first (`cargo build --release --bins`), or run `ftc demo --in-process`",
         )?;
     }
@@ -429,7 +517,8 @@ fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Res
     let mut opened = Vec::new();
     for (title, c, s) in DEMO_ACTS {
         println!("{title}");
-        let mut opts = LaunchOptions::new(bin_dir.clone(), ControllerChoice::parse(c)?, s, seed);
+        let controller = ControllerChoice::parse(&demo_controller(c))?;
+        let mut opts = LaunchOptions::new(bin_dir.clone(), controller, s, seed);
         opts.stepping = Stepping::Lockstep;
         opts.domain = DomainChoice::FreeFrom(next_domain);
         opts.episode_steps = cfg.timing.episode_steps;
@@ -448,12 +537,22 @@ fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Res
     if !opened[0] {
         bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
     }
+    demo_verdict(&opened, seed);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What the demo's outcomes (one per act of [`DEMO_ACTS`]) show.
+fn demo_verdict(opened: &[bool], seed: u64) {
     match (opened[1], opened[2]) {
-        (false, true) => println!("The paper's finding holds over the graph: with panda_joint3 stuck the paper's IK fails, and the fault-aware IK still opens the drawer."),
-        (false, false) => println!("With panda_joint3 stuck the paper's IK fails, as the paper found; the fault-aware IK did not open the drawer either with this seed (`ftc episode --controller ik-fault-aware --scenario permanent --seed {seed}` runs the same episode in-process)."),
+        (false, true) => println!("The paper's finding holds: with panda_joint3 stuck the paper's IK fails, and the PPO policy still opens the drawer."),
+        (false, false) => println!("With panda_joint3 stuck the paper's IK fails, as the paper found; the PPO policy did not open the drawer either with this seed (`ftc episode --controller policies/default.onnx --scenario permanent --seed {seed}` runs the same episode in-process)."),
         (true, _) => println!("Unexpected: the paper's IK opened the drawer with panda_joint3 stuck (the paper found it cannot)."),
     }
-    Ok(ExitCode::SUCCESS)
+    if opened[3] {
+        println!("The fault-aware IK, which looks for the failed joint itself, opens it too.");
+    } else {
+        println!("The fault-aware IK did not open it with this seed.");
+    }
 }
 
 /// The node binaries' directory: `--bin-dir`, else FTC_BIN_DIR, else beside `ftc`.

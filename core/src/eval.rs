@@ -11,7 +11,7 @@ use crate::config::TaskConfig;
 use crate::controller::{run_episode, Controller};
 use crate::env::{DrawerEnv, FaultPlan};
 use crate::error::Result;
-use crate::fault::{derive_seed, Scenario};
+use crate::fault::{derive_seed, FaultModel, Scenario};
 use crate::task::EpisodeStats;
 
 /// The outcome of one evaluated episode.
@@ -51,6 +51,8 @@ pub struct ScenarioResult {
     pub scenario: String,
     /// The faulted joints, comma-separated (empty for none).
     pub faulted_joint: String,
+    /// The fault models of those joints ([`model_label`]), comma-separated.
+    pub fault_model: String,
     /// Episodes run.
     pub episodes: usize,
     /// Successful episodes.
@@ -91,7 +93,11 @@ pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
 
 /// Runs `episodes` episodes of each scenario with a fresh controller from
 /// `make` per worker. Episode `i` of every scenario is reset with
-/// `derive_seed(seed, i)`, so scenarios are paired by start pose.
+/// `derive_seed(seed, i)`, so scenarios (and controllers) are paired by
+/// start pose and by the random draws of the fault schedules. All
+/// (scenario, episode) pairs form one parallel job list over the cores, so
+/// short scenarios do not leave a core idle; every episode depends only on
+/// its scenario and seed, so the result does not depend on the split.
 pub fn evaluate(
     cfg: &Arc<TaskConfig>,
     make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
@@ -100,33 +106,75 @@ pub fn evaluate(
     episodes: usize,
     seed: u64,
 ) -> Result<Vec<ScenarioResult>> {
-    let mut rows = Vec::new();
-    for scenario in scenarios {
-        let outcomes: Vec<EpisodeOutcome> = (0..episodes)
-            .into_par_iter()
-            .map_init(
-                || -> Result<(DrawerEnv, Box<dyn Controller>)> {
-                    let mut env = DrawerEnv::new(Arc::clone(cfg))?;
-                    env.set_fault_plan(FaultPlan::Scenario(scenario.clone()));
-                    Ok((env, make()?))
-                },
-                |state, i| -> Result<EpisodeOutcome> {
-                    let (env, controller) =
-                        state.as_mut().map_err(|e| crate::CoreError::InvalidValue {
-                            field: "evaluation worker".into(),
-                            value: String::new(),
-                            reason: e.to_string(),
-                        })?;
-                    let s = derive_seed(seed, i as u64);
-                    env.reset(s);
-                    let stats = run_episode(env, controller.as_mut(), oracle);
-                    Ok(EpisodeOutcome::from_stats(s, &stats))
-                },
-            )
-            .collect::<Result<_>>()?;
-        rows.push(summarise(scenario, outcomes));
+    let plan: Vec<(&Scenario, usize)> = scenarios.iter().map(|s| (s, episodes)).collect();
+    evaluate_counts(cfg, make, oracle, &plan, seed)
+}
+
+/// [`evaluate`] with its own episode count per scenario: scenario `k` runs
+/// `plan[k].1` episodes, episode `i` reset with `derive_seed(seed, i)` (so
+/// the first episodes of a scenario are the same whatever its count).
+pub fn evaluate_counts(
+    cfg: &Arc<TaskConfig>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    oracle: bool,
+    plan: &[(&Scenario, usize)],
+    seed: u64,
+) -> Result<Vec<ScenarioResult>> {
+    let jobs: Vec<(usize, usize)> = plan
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &(_, n))| (0..n).map(move |i| (k, i)))
+        .collect();
+    let outcomes: Vec<EpisodeOutcome> = jobs
+        .into_par_iter()
+        .map_init(make, |controller, (k, i)| -> Result<EpisodeOutcome> {
+            let controller = controller
+                .as_mut()
+                .map_err(|e| crate::CoreError::InvalidValue {
+                    field: "evaluation worker".into(),
+                    value: String::new(),
+                    reason: e.to_string(),
+                })?;
+            // A fresh scene per episode (~1 ms against ~50 ms of episode):
+            // an in-place reset after an episode with contacts does not give
+            // the bit-identical episode a fresh scene gives, so a reused
+            // scene would make the outcomes depend on how the jobs were split
+            // over the cores. Fresh, every episode is the one `ftc episode`
+            // and `ftc launch` run for the same scenario and seed.
+            let mut env = DrawerEnv::new(Arc::clone(cfg))?;
+            env.set_fault_plan(FaultPlan::Scenario(plan[k].0.clone()));
+            let s = derive_seed(seed, i as u64);
+            env.reset(s);
+            let stats = run_episode(&mut env, controller.as_mut(), oracle);
+            Ok(EpisodeOutcome::from_stats(s, &stats))
+        })
+        .collect::<Result<_>>()?;
+    let mut outcomes = outcomes.into_iter();
+    Ok(plan
+        .iter()
+        .map(|&(sc, n)| summarise(sc, outcomes.by_ref().take(n).collect()))
+        .collect())
+}
+
+/// A short label of a scenario's fault models, e.g. `stuck_at 0`,
+/// `locked`, `weak 0.3` (empty without faults).
+pub fn fault_model_label(scenario: &Scenario) -> String {
+    scenario
+        .faults
+        .iter()
+        .map(|f| model_label(&f.model))
+        .collect::<Vec<_>>()
+        .join("+")
+}
+
+/// A short label of a fault model: `stuck_at 0`, `locked`, `limp`, `weak 0.3`.
+pub fn model_label(model: &FaultModel) -> String {
+    match model {
+        FaultModel::Locked => "locked".into(),
+        FaultModel::Limp => "limp".into(),
+        FaultModel::StuckAt(v) => format!("stuck_at {v}"),
+        FaultModel::Weak(s) => format!("weak {s}"),
     }
-    Ok(rows)
 }
 
 fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResult {
@@ -157,6 +205,7 @@ fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResu
             .map(|f| f.joint.as_str())
             .collect::<Vec<_>>()
             .join(","),
+        fault_model: fault_model_label(scenario),
         episodes: n,
         successes: k,
         success_rate: if n == 0 { 0.0 } else { k as f64 / n as f64 },
@@ -187,15 +236,30 @@ pub const PAPER_TABLE: [(&str, f64, f64); 5] = [
     ("works_second_half", 82.0, 8.02),
 ];
 
-/// The table as Markdown, with the paper's numbers beside ours where the scenario is one of the paper's.
+/// Whether a row has the paper's fault: none, or panda_joint3 stuck at 0 rad.
+fn is_paper_fault(r: &ScenarioResult) -> bool {
+    r.faulted_joint.is_empty()
+        || (r.faulted_joint == "panda_joint3" && r.fault_model == "stuck_at 0")
+}
+
+/// The table as Markdown, with the paper's numbers beside ours where the
+/// scenario is one of the paper's with the paper's fault.
 pub fn to_markdown(controller: &str, rows: &[ScenarioResult]) -> String {
     let mut s = format!(
-        "| scenario ({controller}) | success % [95 % CI] | completion s (± sd) | grasped % | peak EE m/s | peak joint speed / limit | paper success % | paper time s |\n|---|---|---|---|---|---|---|---|\n"
+        "| scenario ({controller}) | fault | success % [95 % CI] | completion s (± sd) | grasped % | peak EE m/s | peak joint speed / limit | paper success % | paper time s |\n|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
-        let paper = PAPER_TABLE.iter().find(|p| p.0 == r.scenario);
+        let paper = PAPER_TABLE
+            .iter()
+            .find(|p| p.0 == r.scenario)
+            .filter(|_| is_paper_fault(r));
+        let fault = if r.faulted_joint.is_empty() {
+            "–".to_owned()
+        } else {
+            format!("{} {}", r.faulted_joint.replace(',', "+"), r.fault_model)
+        };
         s += &format!(
-            "| {} | {:.1} [{:.1}, {:.1}] | {} | {} | {:.2} | {:.2} | {} | {} |\n",
+            "| {} | {fault} | {:.1} [{:.1}, {:.1}] | {} | {} | {:.2} | {:.2} | {} | {} |\n",
             r.scenario,
             100.0 * r.success_rate,
             100.0 * r.ci95_low,
@@ -221,12 +285,13 @@ pub fn to_markdown(controller: &str, rows: &[ScenarioResult]) -> String {
 
 /// The table as CSV (one line per scenario).
 pub fn to_csv(controller: &str, rows: &[ScenarioResult]) -> String {
-    let mut s = String::from("controller,scenario,faulted_joint,episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio\n");
+    let mut s = String::from("controller,scenario,faulted_joint,fault_model,episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio\n");
     for r in rows {
         s += &format!(
-            "{controller},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{controller},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.scenario,
-            r.faulted_joint,
+            r.faulted_joint.replace(',', "+"),
+            r.fault_model,
             r.episodes,
             r.successes,
             r.success_rate,

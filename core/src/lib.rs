@@ -18,6 +18,7 @@ pub mod eval;
 pub mod fault;
 pub mod kinematics;
 pub mod physics;
+pub mod report;
 pub mod task;
 pub mod urdf;
 

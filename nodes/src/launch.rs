@@ -2,7 +2,7 @@
 //! episode: what `ftc launch` and `ftc demo` run.
 //!
 //! [`launch`] starts the simulator (`panda_sim`) and a controller node (for
-//! the IK modes `ik_baseline`) from a directory of node binaries, each with
+//! the IK modes `ik_baseline`, for a policy file `ppo_policy`) from a directory of node binaries, each with
 //! `--ros-args -p ...`, on one DDS domain; subscribes an in-process node of
 //! its own to `/panda_sim/episode_status`; shows a live one-line status on a
 //! terminal; and stops every child (SIGINT, then SIGKILL after a grace
@@ -35,6 +35,8 @@ use crate::{env, names, qos, sim::JointCommand, RosError, RosNode, ShutdownFlag}
 pub const SIM_BINARY: &str = "panda_sim";
 /// File name of the IK baseline node's binary.
 pub const IK_BINARY: &str = "ik_baseline";
+/// File name of the policy node's binary.
+pub const POLICY_BINARY: &str = "ppo_policy";
 /// Name of the launcher's own node.
 pub const LAUNCH_NODE: &str = "ftc_launch";
 /// Environment variable that overrides where node binaries are looked up.
@@ -94,7 +96,7 @@ pub enum DomainChoice {
 pub enum ControllerChoice {
     /// `ik_baseline` in one of [`IK_MODES`].
     Ik(String),
-    /// A trained policy file (`*.onnx`), for the policy controller node.
+    /// A trained policy file (`*.onnx`), run by `ppo_policy`.
     Policy(PathBuf),
 }
 
@@ -355,22 +357,24 @@ pub fn required_binaries(
 ) -> Result<Vec<PathBuf>, LaunchError> {
     let controller_bin = match controller {
         ControllerChoice::Ik(_) => IK_BINARY,
-        ControllerChoice::Policy(p) => return Err(policy_not_a_node(p)),
+        ControllerChoice::Policy(_) => POLICY_BINARY,
     };
     Ok(vec![bin_dir.join(controller_bin), bin_dir.join(SIM_BINARY)])
 }
 
-fn policy_not_a_node(path: &Path) -> LaunchError {
-    LaunchError::BadOption {
-        option: "--controller",
-        value: path.display().to_string(),
-        reason: "policy controllers do not run as a ROS node yet; run them in-process with `ftc episode --controller FILE`".into(),
-    }
-}
-
 /// Fails with [`LaunchError::MissingBinary`] on the first binary of
-/// `controller`'s graph missing from `bin_dir`.
+/// `controller`'s graph missing from `bin_dir`, and with
+/// [`LaunchError::BadOption`] on a policy file that is not there.
 pub fn check_binaries(bin_dir: &Path, controller: &ControllerChoice) -> Result<(), LaunchError> {
+    if let ControllerChoice::Policy(p) = controller {
+        if !p.is_file() {
+            return Err(LaunchError::BadOption {
+                option: "--controller",
+                value: p.display().to_string(),
+                reason: "no such policy file".into(),
+            });
+        }
+    }
     for path in required_binaries(bin_dir, controller)? {
         if !path.is_file() {
             return Err(LaunchError::MissingBinary {
@@ -396,13 +400,26 @@ pub struct ChildSpec {
 /// The children of a launch, in start order: the controller first, so it
 /// listens when the simulator publishes its first state.
 pub fn plan_children(opts: &LaunchOptions) -> Result<Vec<ChildSpec>, LaunchError> {
-    let mode = match &opts.controller {
-        ControllerChoice::Ik(mode) => mode.clone(),
-        ControllerChoice::Policy(p) => return Err(policy_not_a_node(p)),
-    };
     let param = |name: &str, value: &str| ["-p".to_owned(), format!("{name}:={value}")];
-    let mut ik = vec!["--ros-args".to_owned()];
-    ik.extend(param("mode", &mode));
+    let mut controller_args = vec!["--ros-args".to_owned()];
+    let controller_bin = match &opts.controller {
+        ControllerChoice::Ik(mode) => {
+            controller_args.extend(param("mode", mode));
+            IK_BINARY
+        }
+        ControllerChoice::Policy(p) => {
+            // Absolute, so the node finds it whatever its working directory.
+            let path = std::path::absolute(p).map_err(|e| LaunchError::Io {
+                path: p.clone(),
+                reason: e.to_string(),
+            })?;
+            controller_args.extend(param(
+                "policy_path",
+                &quote_param(&path.display().to_string()),
+            ));
+            POLICY_BINARY
+        }
+    };
     let mut sim = vec!["--ros-args".to_owned()];
     sim.extend(param(
         crate::panda_sim::STEPPING_MODE,
@@ -415,9 +432,9 @@ pub fn plan_children(opts: &LaunchOptions) -> Result<Vec<ChildSpec>, LaunchError
     sim.extend(param(crate::panda_sim::SEED, &opts.seed.to_string()));
     Ok(vec![
         ChildSpec {
-            name: IK_BINARY,
-            program: opts.bin_dir.join(IK_BINARY),
-            args: ik,
+            name: controller_bin,
+            program: opts.bin_dir.join(controller_bin),
+            args: controller_args,
         },
         ChildSpec {
             name: SIM_BINARY,
@@ -1185,6 +1202,17 @@ mod tests {
                 "seed:=7"
             ]
         );
+        // A policy runs in ppo_policy, its file given as an absolute path.
+        opts.controller = ControllerChoice::parse("policies/default.onnx").unwrap();
+        let specs_p = plan_children(&opts).unwrap();
+        assert_eq!(specs_p[0].name, "ppo_policy");
+        assert_eq!(specs_p[0].program, Path::new("/opt/ftc/bin/ppo_policy"));
+        let arg = &specs_p[0].args[2];
+        assert!(
+            arg.starts_with("policy_path:=/") && arg.ends_with("policies/default.onnx"),
+            "{arg}"
+        );
+        assert_eq!(specs_p[1], specs[1]);
         // The node's own parser reads them back.
         let (_, ros) = env::RosArgs::split(
             std::iter::once("panda_sim".to_owned()).chain(specs[1].args.iter().cloned()),
@@ -1221,7 +1249,15 @@ mod tests {
             "{err}"
         );
         let policy = ControllerChoice::parse("policies/best.onnx").unwrap();
-        assert!(check_binaries(&dir, &policy).is_err());
+        let err = check_binaries(&dir, &policy).unwrap_err().to_string();
+        assert!(
+            err.contains("policies/best.onnx") && err.contains("no such policy file"),
+            "{err}"
+        );
+        let shipped = ftc_core::assets::assets_dir().join("../policies/default.onnx");
+        let policy = ControllerChoice::Policy(shipped);
+        let err = check_binaries(&dir, &policy).unwrap_err().to_string();
+        assert!(err.contains("ppo_policy"), "{err}");
     }
 
     #[test]

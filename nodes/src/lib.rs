@@ -12,6 +12,8 @@
 //! - [`faults`]: `InjectFault` requests checked where they arrive.
 //! - [`names`], [`panda_sim`]: the system's topic names and the simulator's
 //!   parameter table.
+//! - [`control`]: what a controller node does (`/ik_baseline`,
+//!   `/ppo_policy`), testable without DDS.
 //! - [`sim`]: what the `/panda_sim` node does (physics, drivers, commands,
 //!   watchdog, services, messages), testable without DDS.
 //!
@@ -33,6 +35,7 @@
 #![warn(missing_docs)]
 
 pub mod clock;
+pub mod control;
 pub mod diagnostics;
 pub mod env;
 mod error;

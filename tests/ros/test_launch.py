@@ -30,8 +30,13 @@ except ImportError:  # interface package not built into this venv
     )
 
 FTC = Target("ftc-cli", "ftc")
-NODES = [Target("ftc-nodes", "panda_sim"), Target("ftc-nodes", "ik_baseline")]
-GRAPH_NODES = ["panda_sim", "ik_baseline", "ftc_launch"]
+NODES = [
+    Target("ftc-nodes", "panda_sim"),
+    Target("ftc-nodes", "ik_baseline"),
+    Target("ftc-nodes", "ppo_policy"),
+]
+GRAPH_NODES = ["panda_sim", "ik_baseline", "ppo_policy", "ftc_launch"]
+SHIPPED_POLICY = "policies/default.onnx"
 TIMEOUT_S = 240.0
 
 
@@ -40,7 +45,7 @@ def ftc(rust_binaries: RustBinaries) -> tuple[str, Path]:
     """The ``ftc`` executable and the directory of the node binaries."""
     bins = {t.name: rust_binaries.path(t) for t in NODES}
     bin_dir = bins["panda_sim"].parent
-    assert bins["ik_baseline"].parent == bin_dir
+    assert bins["ik_baseline"].parent == bin_dir == bins["ppo_policy"].parent
     return str(rust_binaries.path(FTC)), bin_dir
 
 
@@ -82,7 +87,9 @@ def running(pid: int, name: str) -> bool:
 
 
 def assert_all_gone(probe: Probe, pids: dict[str, int]) -> None:
-    assert set(pids) == {"panda_sim", "ik_baseline"}, pids
+    assert set(pids) in ({"panda_sim", "ik_baseline"}, {"panda_sim", "ppo_policy"}), (
+        pids
+    )
     left = [f"{n} ({p})" for n, p in pids.items() if running(p, n)]
     assert not left, f"child processes left behind: {left}"
     assert probe.spin_until(
@@ -95,6 +102,8 @@ def assert_all_gone(probe: Probe, pids: dict[str, int]) -> None:
     [
         ("ik", "no_fault", 0, "drawer OPENED"),
         ("ik", "permanent", 1, "drawer NOT opened"),
+        # The shipped policy, through the ppo_policy node, under the same fault.
+        (SHIPPED_POLICY, "permanent", 0, "drawer OPENED"),
     ],
 )
 def test_launch_exits_with_the_outcome_and_leaves_nothing_behind(
@@ -123,6 +132,29 @@ def test_launch_exits_with_the_outcome_and_leaves_nothing_behind(
     rate = re.search(r", (\d+) steps/s", proc.stdout)
     assert rate, proc.stdout
     print(f"{controller} / {scenario}: {proc.stdout.strip()}")
+    if controller.endswith(".onnx"):
+        # The graph's outcome is the in-process one for the same seed.
+        ref = subprocess.run(
+            [
+                exe,
+                "episode",
+                "--controller",
+                controller,
+                "--scenario",
+                scenario,
+                "--seed",
+                "0",
+            ],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT_S,
+            check=False,
+        )
+        assert ref.returncode == code, ref.stdout + ref.stderr
+        want = re.search(r"OPENED at t = ([0-9.]+) s", ref.stdout)
+        got = re.search(r"OPENED at t = ([0-9.]+) s", proc.stdout)
+        assert want and got and want.group(1) == got.group(1), (ref.stdout, proc.stdout)
     assert_all_gone(probe, child_pids(proc.stderr))
 
 
@@ -191,12 +223,29 @@ def test_errors_exit_2_with_a_reason(probe: Probe, ftc, tmp_path: Path) -> None:
         assert "panda_sim" in p.stderr or "ik_baseline" in p.stderr, p.stderr
     p = run("launch", "--bin-dir", str(bin_dir), "--controller", "ik-magic")
     assert p.returncode == 2 and "ik-magic" in p.stderr, p.stderr
+    p = run("launch", "--bin-dir", str(bin_dir), "--controller", "no_such_policy.onnx")
+    assert p.returncode == 2 and "no_such_policy.onnx" in p.stderr, p.stderr
+    assert "no such policy file" in p.stderr, p.stderr
     p = run("launch", "--bin-dir", str(bin_dir), "--scenario", "no_such_scenario")
     assert p.returncode == 2 and "no_such_scenario" in p.stderr, p.stderr
     assert not any(probe.has_node(n) for n in GRAPH_NODES)
 
 
-def test_the_demo_runs_three_acts_over_the_graph(ftc) -> None:
+def in_process_outcome(exe: str, controller: str) -> str:
+    """``OPENED`` or ``NOT opened``: ``ftc episode`` with panda_joint3 stuck, seed 0."""
+    p = subprocess.run(
+        [exe, "episode", "--controller", controller, "--scenario", "permanent"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT_S,
+        check=False,
+    )
+    assert p.returncode in (0, 1), p.stderr
+    return "OPENED" if p.returncode == 0 else "NOT opened"
+
+
+def test_the_demo_runs_four_acts_over_the_graph(ftc) -> None:
     exe, bin_dir = ftc
     env = dict(os.environ)
     env.pop("ROS_DOMAIN_ID", None)
@@ -212,19 +261,13 @@ def test_the_demo_runs_three_acts_over_the_graph(ftc) -> None:
     )
     assert proc.returncode == 0, f"stdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
     outcomes = re.findall(r"→ drawer (OPENED|NOT opened)", proc.stdout)
-    # Acts 1 and 2 are the paper's finding; act 3 is whatever the fault-aware IK does
-    # in-process for the same seed (the graph must not change it).
-    act3 = subprocess.run(
-        [exe, "episode", "--controller", "ik-fault-aware", "--scenario", "permanent"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT_S,
-        check=False,
-    )
-    assert act3.returncode in (0, 1), act3.stderr
-    want3 = "OPENED" if act3.returncode == 0 else "NOT opened"
-    assert outcomes == ["OPENED", "NOT opened", want3], proc.stdout
+    # Acts 1 and 2 are the paper's finding; acts 3 (the shipped policy) and 4 (the
+    # fault-aware IK) are whatever they do in-process for the same seed (the graph must not
+    # change it).
+    want3 = in_process_outcome(exe, SHIPPED_POLICY)
+    want4 = in_process_outcome(exe, "ik-fault-aware")
+    assert outcomes == ["OPENED", "NOT opened", want3, want4], proc.stdout
+    assert "PPO policy" in proc.stdout, proc.stdout
     domains = re.findall(r"graph: domain (\d+), lockstep", proc.stdout)
-    assert len(set(domains)) == 3, f"the acts shared a domain: {domains}"
+    assert len(set(domains)) == 4, f"the acts shared a domain: {domains}"
     print(proc.stdout)

@@ -1,0 +1,320 @@
+//! `ftc eval`, `ftc episode --trace` and `ftc report`: the in-process
+//! evaluation commands (the ROS-graph path lives in `ftc launch`).
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use ftc_core::config::TaskConfig;
+use ftc_core::controller::{Controller, IkBaseline, IkBaselineConfig, IkMode};
+use ftc_core::env::{DrawerEnv, FaultPlan};
+use ftc_core::eval;
+use ftc_core::fault::{Scenario, PAPER_SCENARIOS};
+use ftc_core::report::{self, ControllerSpec, ModelChoice};
+
+/// A controller for the evaluation: a policy file is loaded and checked
+/// once, and each worker gets a clone (shared optimised plan, its own run
+/// state); an IK mode is built per worker.
+pub fn controller_spec<'a>(cfg: &'a Arc<TaskConfig>, name: &str) -> Result<ControllerSpec<'a>> {
+    if name.ends_with(".onnx") {
+        let p = crate::policy_controller(cfg, name)?;
+        let pol = p.policy();
+        eprintln!(
+            "policy {}: sha256 {}, loaded, checked and optimised in {:.1} ms, trained with {}",
+            pol.path().display(),
+            pol.sha256(),
+            pol.load_time().as_secs_f64() * 1e3,
+            pol.contract().trained_with
+        );
+        let shared = Mutex::new(p);
+        return Ok(ControllerSpec {
+            name: name.to_owned(),
+            oracle: false,
+            make: Box::new(move || {
+                let p = shared.lock().unwrap_or_else(|e| e.into_inner());
+                Ok(Box::new(p.clone()) as Box<dyn Controller>)
+            }),
+        });
+    }
+    let mode = IkMode::from_name(name).with_context(|| {
+        format!("controller {name:?}: expected an IK mode or a policy file (*.onnx)")
+    })?;
+    let ik = IkBaselineConfig::shipped()?;
+    Ok(ControllerSpec {
+        name: name.to_owned(),
+        oracle: mode == IkMode::FaultAwareOracle,
+        make: Box::new(move || {
+            Ok(
+                Box::new(IkBaseline::new(mode, ik.clone(), Arc::clone(cfg))?)
+                    as Box<dyn Controller>,
+            )
+        }),
+    })
+}
+
+/// The scenarios of `ftc eval`: `paper` or a list of names/files, with the
+/// faults moved to `fault_joint` (a joint, a list, or `all`: each scenario
+/// once per arm joint, `no_fault` once) and given `fault_model`.
+pub fn eval_scenarios(
+    cfg: &TaskConfig,
+    scenarios: &str,
+    fault_joint: Option<&str>,
+    fault_model: Option<&str>,
+) -> Result<Vec<Scenario>> {
+    let base: Vec<Scenario> = if scenarios == "paper" {
+        PAPER_SCENARIOS
+            .iter()
+            .map(|n| crate::scenario(cfg, n))
+            .collect::<Result<_>>()?
+    } else {
+        scenarios
+            .split(',')
+            .map(|n| crate::scenario(cfg, n.trim()))
+            .collect::<Result<_>>()?
+    };
+    let model = fault_model.map(ModelChoice::parse).transpose()?;
+    let names = cfg.joint_names();
+    let joints = match fault_joint {
+        Some(j) => Some(report::parse_joints(j, &names)?),
+        None => None,
+    };
+    let mut out = Vec::new();
+    for s in &base {
+        match &joints {
+            Some(js) if !s.faults.is_empty() => {
+                for j in js {
+                    out.push(report::retarget(
+                        s,
+                        Some(j),
+                        model.as_ref().map(|m| &m.model),
+                    ));
+                }
+            }
+            _ => out.push(report::retarget(s, None, model.as_ref().map(|m| &m.model))),
+        }
+    }
+    for s in &out {
+        s.validate(&names)?;
+    }
+    Ok(out)
+}
+
+/// Options of `ftc eval`.
+pub struct EvalArgs {
+    pub controller: String,
+    pub scenarios: String,
+    pub fault_joint: Option<String>,
+    pub fault_model: Option<String>,
+    pub episodes: usize,
+    pub seed: u64,
+    pub json: Option<PathBuf>,
+    pub csv: Option<PathBuf>,
+    pub md: Option<PathBuf>,
+}
+
+/// `ftc eval`: prints the table and writes it as JSON/CSV/Markdown.
+pub fn eval_command(cfg: &Arc<TaskConfig>, a: EvalArgs) -> Result<()> {
+    let list = eval_scenarios(
+        cfg,
+        &a.scenarios,
+        a.fault_joint.as_deref(),
+        a.fault_model.as_deref(),
+    )?;
+    let spec = controller_spec(cfg, &a.controller)?;
+    let started = Instant::now();
+    let rows = eval::evaluate(
+        cfg,
+        spec.make.as_ref(),
+        spec.oracle,
+        &list,
+        a.episodes,
+        a.seed,
+    )?;
+    let secs = started.elapsed().as_secs_f64();
+    let table = eval::to_markdown(&a.controller, &rows);
+    print!("{table}");
+    let n = a.episodes * list.len();
+    println!(
+        "{n} episodes in {secs:.1} s ({:.1} episodes/s, in-process, {} threads)",
+        n as f64 / secs,
+        rayon_threads()
+    );
+    if let Some(p) = &a.json {
+        let doc = serde_json::json!({
+            "controller": a.controller,
+            "seed": a.seed,
+            "episodes": a.episodes,
+            "wall_s": secs,
+            "episodes_per_s": n as f64 / secs,
+            "scenarios": rows,
+        });
+        write(p, &serde_json::to_string_pretty(&doc)?)?;
+    }
+    if let Some(p) = &a.csv {
+        write(p, &eval::to_csv(&a.controller, &rows))?;
+    }
+    if let Some(p) = &a.md {
+        write(p, &table)?;
+    }
+    Ok(())
+}
+
+/// Options of `ftc report`.
+pub struct ReportArgs {
+    pub controllers: String,
+    pub joints: String,
+    pub models: String,
+    pub episodes: usize,
+    pub paper_episodes: Option<usize>,
+    pub seed: u64,
+    pub out: PathBuf,
+    pub machine: String,
+    pub command_line: String,
+}
+
+/// `ftc report`: all controllers over the fault matrix; writes
+/// `<out>.md`, `<out>.csv`, `<out>.json` and prints the Markdown.
+pub fn report_command(cfg: &Arc<TaskConfig>, a: ReportArgs) -> Result<()> {
+    let names = cfg.joint_names();
+    let joints = report::parse_joints(&a.joints, &names)?;
+    let models = ModelChoice::parse_list(&a.models)?;
+    let cells = report::fault_matrix(cfg, &joints, &models)?;
+    let specs: Vec<ControllerSpec> = a
+        .controllers
+        .split(',')
+        .map(|c| controller_spec(cfg, c.trim()))
+        .collect::<Result<_>>()?;
+    if !specs.iter().any(|s| s.oracle) {
+        eprintln!("ftc report: no ik-fault-aware-oracle among the controllers: no cell will be marked against the yardstick");
+    }
+    let paper_episodes = a.paper_episodes.unwrap_or(a.episodes);
+    let total: usize = cells
+        .iter()
+        .map(|c| if c.paper { paper_episodes } else { a.episodes })
+        .sum();
+    eprintln!(
+        "ftc report: {} cells × {} controllers, {total} episodes per controller, {} threads",
+        cells.len(),
+        specs.len(),
+        rayon_threads()
+    );
+    let started = Instant::now();
+    let write_all = |rep: &report::Report, done: bool| -> Result<String> {
+        let secs = started.elapsed().as_secs_f64();
+        let n: usize = rep.runs.iter().map(|r| r.episodes_run).sum();
+        let preamble = format!(
+            "Command: `{}`\n\nMachine: {}. Wall clock {secs:.0} s for {n} episodes ({:.1} episodes/s in-process, {} threads).{}\n",
+            a.command_line,
+            a.machine,
+            n as f64 / secs,
+            rayon_threads(),
+            if done {
+                String::new()
+            } else {
+                format!(
+                    "\n\n**Partial report**: {} of {} controllers done so far.",
+                    rep.runs.len(),
+                    specs.len()
+                )
+            }
+        );
+        let md = rep.to_markdown(&preamble);
+        let mut json = rep.to_json();
+        if let Some(o) = json.as_object_mut() {
+            o.insert("command".into(), a.command_line.clone().into());
+            o.insert("machine".into(), a.machine.clone().into());
+            o.insert("wall_s".into(), secs.into());
+            o.insert("complete".into(), done.into());
+        }
+        write(&with_ext(&a.out, "md"), &md)?;
+        write(&with_ext(&a.out, "csv"), &rep.to_csv())?;
+        write(
+            &with_ext(&a.out, "json"),
+            &serde_json::to_string_pretty(&json)?,
+        )?;
+        Ok(md)
+    };
+    if let Some(dir) = a.out.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+    }
+    let mut failed: Option<anyhow::Error> = None;
+    let rep = report::run_report(
+        cfg,
+        &specs,
+        cells,
+        models,
+        a.episodes,
+        paper_episodes,
+        a.seed,
+        &mut |rep| {
+            let run = rep.runs.last().expect("a run");
+            eprintln!(
+                "  {}: {} episodes in {:.1} s ({:.1} episodes/s)",
+                run.controller, run.episodes_run, run.wall_s, run.episodes_per_s
+            );
+            if let Err(e) = write_all(rep, false) {
+                failed.get_or_insert(e);
+            }
+        },
+    )?;
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    let md = write_all(&rep, true)?;
+    print!("{md}");
+    eprintln!("wrote {}.{{md,csv,json}}", a.out.display());
+    Ok(())
+}
+
+/// `ftc episode --trace`: one episode, every step written as CSV.
+pub fn trace_command(
+    cfg: &Arc<TaskConfig>,
+    controller: &str,
+    scenario: &Scenario,
+    seed: u64,
+    path: &Path,
+) -> Result<ftc_core::task::EpisodeStats> {
+    let spec = controller_spec(cfg, controller)?;
+    let mut c = (spec.make)()?;
+    let mut env = DrawerEnv::new(Arc::clone(cfg))?;
+    env.set_fault_plan(FaultPlan::Scenario(scenario.clone()));
+    env.reset(seed);
+    let ik = IkBaselineConfig::shipped()?;
+    let start = env.state().position;
+    let planned = report::trace::desired_path(&env, &start, &ik)?;
+    let (stats, rows) = report::trace::trace_episode(&mut env, c.as_mut(), spec.oracle, &ik)?;
+    write(path, &report::trace::trace_to_csv(&rows))?;
+    let path_file = path.with_extension("path.csv");
+    write(&path_file, &report::trace::path_to_csv(&planned))?;
+    eprintln!(
+        "trace: {} rows written to {} (desired IK path: {})",
+        rows.len(),
+        path.display(),
+        path_file.display()
+    );
+    Ok(stats)
+}
+
+fn with_ext(base: &Path, ext: &str) -> PathBuf {
+    let mut s = base.as_os_str().to_owned();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+}
+
+/// The evaluation's worker threads (rayon's global pool: one per core
+/// unless RAYON_NUM_THREADS says otherwise).
+fn rayon_threads() -> usize {
+    std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n: &usize| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}

@@ -1,0 +1,911 @@
+//! The side-by-side report beyond the paper: several controllers over a
+//! matrix of faults (each of the seven arm joints × fault models × the
+//! paper's four fault schedules, plus no fault), compared cell by cell with
+//! the fault-aware IK with oracle fault knowledge, the yardstick of what is
+//! kinematically possible with that joint lost. Markdown, CSV and JSON.
+//!
+//! **When a controller counts as worse than the yardstick.** Every cell runs
+//! the same episodes for every controller (episode `i` has the same start
+//! pose and the same fault-schedule draws), so the outcomes are *paired*.
+//! A cell is marked when the exact one-sided McNemar test on the discordant
+//! pairs rejects "no worse" at the 5 % level: with `b` = episodes only the
+//! yardstick opened and `c` = episodes only the controller opened,
+//! `P(X ≥ b | X ~ Bin(b + c, ½)) < 0.05`. This uses the pairing (more
+//! power than comparing two Wilson intervals) and never marks a cell on a
+//! lower point estimate that chance explains (e.g. 19 of 20 against 20 of 20).
+
+pub mod trace;
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::config::TaskConfig;
+use crate::controller::Controller;
+use crate::error::{CoreError, Result};
+use crate::eval::{evaluate_counts, ScenarioResult, PAPER_TABLE};
+use crate::fault::{FaultModel, Scenario, PAPER_SCENARIOS};
+
+/// The significance level of the "worse than the yardstick" mark.
+pub const WORSE_ALPHA: f64 = 0.05;
+
+/// The effort scale of the `weak` fault model when none is given.
+pub const DEFAULT_WEAK_SCALE: f64 = 0.3;
+
+/// The joint the paper breaks.
+pub const PAPER_JOINT: &str = "panda_joint3";
+
+/// The arm joints (the fingers are not part of the matrix).
+pub const ARM_JOINTS: [&str; 7] = [
+    "panda_joint1",
+    "panda_joint2",
+    "panda_joint3",
+    "panda_joint4",
+    "panda_joint5",
+    "panda_joint6",
+    "panda_joint7",
+];
+
+/// A fault model of the matrix, by its command-line name.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelChoice {
+    /// The name: `paper`, `locked`, `limp`, `weak`, `weak:0.5`, `stuck_at:0.3`.
+    pub name: String,
+    /// The fault model.
+    #[serde(skip)]
+    pub model: FaultModel,
+}
+
+impl ModelChoice {
+    /// Parses one name: `paper` (the authors' `stuck_at 0` rad), `locked`
+    /// (brake at the angle it failed at), `limp` (no torque), `weak` (effort
+    /// × [`DEFAULT_WEAK_SCALE`]), `weak:S`, `stuck_at:V`.
+    pub fn parse(name: &str) -> Result<Self> {
+        let bad = |reason: &str| CoreError::InvalidValue {
+            field: "fault model".into(),
+            value: name.into(),
+            reason: reason.into(),
+        };
+        let (head, arg) = match name.split_once(':') {
+            Some((h, a)) => (h, Some(a)),
+            None => (name, None),
+        };
+        let number = |a: Option<&str>| -> Result<f64> {
+            a.ok_or_else(|| bad("needs a value, e.g. stuck_at:0.5"))?
+                .trim()
+                .parse::<f64>()
+                .map_err(|_| bad("the value after ':' must be a number"))
+        };
+        let model =
+            match (head.trim(), arg) {
+                ("paper", None) => FaultModel::StuckAt(0.0),
+                ("locked", None) => FaultModel::Locked,
+                ("limp", None) => FaultModel::Limp,
+                ("weak", None) => FaultModel::Weak(DEFAULT_WEAK_SCALE),
+                ("weak", a) => FaultModel::Weak(number(a)?),
+                ("stuck_at", a) => FaultModel::StuckAt(number(a)?),
+                _ => return Err(bad(
+                    "expected paper, locked, limp, weak, weak:S (S in [0, 1]) or stuck_at:V (rad)",
+                )),
+            };
+        crate::fault::JointFault {
+            model,
+            schedule: crate::fault::FaultSchedule::Always,
+        }
+        .validate()?;
+        Ok(Self {
+            name: name.trim().to_owned(),
+            model,
+        })
+    }
+
+    /// Parses a comma-separated list.
+    pub fn parse_list(list: &str) -> Result<Vec<Self>> {
+        list.split(',').map(Self::parse).collect()
+    }
+}
+
+/// Parses a joint list: `all` (the seven arm joints) or comma-separated
+/// joint names, each checked against `joint_names`.
+pub fn parse_joints(list: &str, joint_names: &[&str]) -> Result<Vec<String>> {
+    if list.trim() == "all" {
+        return Ok(ARM_JOINTS.iter().map(|s| s.to_string()).collect());
+    }
+    list.split(',')
+        .map(|j| {
+            let j = j.trim();
+            if joint_names.contains(&j) {
+                Ok(j.to_owned())
+            } else {
+                Err(CoreError::UnknownJoint {
+                    name: j.into(),
+                    known: joint_names.join(", "),
+                })
+            }
+        })
+        .collect()
+}
+
+/// `scenario` with every fault moved to `joint` and given `model`; the
+/// schedules stay. The name stays too: it names the schedule.
+pub fn retarget(scenario: &Scenario, joint: Option<&str>, model: Option<&FaultModel>) -> Scenario {
+    let mut s = scenario.clone();
+    for f in &mut s.faults {
+        if let Some(j) = joint {
+            f.joint = j.to_owned();
+        }
+        if let Some(m) = model {
+            f.model = *m;
+        }
+    }
+    s
+}
+
+/// One cell of the matrix: a schedule, a joint and a fault model.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Cell {
+    /// The paper scenario whose schedule it uses (`no_fault`, `permanent`, ...).
+    pub scenario: String,
+    /// The faulted joint (empty for `no_fault`).
+    pub joint: String,
+    /// The fault model's name ([`ModelChoice::name`]; empty for `no_fault`).
+    pub model: String,
+    /// Whether this is one of the paper's five cells (panda_joint3, `paper` model).
+    pub paper: bool,
+    /// The scenario run.
+    #[serde(skip)]
+    pub faults: Scenario,
+}
+
+/// The matrix: `no_fault` once, then for each of the paper's four fault
+/// schedules, each model and each joint, a cell. `paper` marks the paper's
+/// five (no fault, and the `paper` model on panda_joint3).
+pub fn fault_matrix(
+    cfg: &TaskConfig,
+    joints: &[String],
+    models: &[ModelChoice],
+) -> Result<Vec<Cell>> {
+    let names = cfg.joint_names();
+    let mut cells = Vec::new();
+    for name in PAPER_SCENARIOS {
+        let base = Scenario::load_named(name, &names)?;
+        if base.faults.is_empty() {
+            cells.push(Cell {
+                scenario: name.into(),
+                joint: String::new(),
+                model: String::new(),
+                paper: true,
+                faults: base,
+            });
+            continue;
+        }
+        for m in models {
+            for j in joints {
+                let s = retarget(&base, Some(j), Some(&m.model));
+                s.validate(&names)?;
+                cells.push(Cell {
+                    scenario: name.into(),
+                    joint: j.clone(),
+                    model: m.name.clone(),
+                    paper: j == PAPER_JOINT && m.model == FaultModel::StuckAt(0.0),
+                    faults: s,
+                });
+            }
+        }
+    }
+    Ok(cells)
+}
+
+/// A controller to put in the report.
+pub struct ControllerSpec<'a> {
+    /// Its name (`ik`, a policy file, ...).
+    pub name: String,
+    /// Whether it reads the drivers' fault state (the oracle yardstick).
+    pub oracle: bool,
+    /// Makes one instance per worker.
+    pub make: Box<dyn Fn() -> Result<Box<dyn Controller>> + Sync + 'a>,
+}
+
+/// The paired comparison of one controller with the yardstick in one cell.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Comparison {
+    /// The yardstick's success rate in this cell.
+    pub yardstick_rate: f64,
+    /// Episodes only the yardstick opened (`b`).
+    pub yardstick_only: usize,
+    /// Episodes only this controller opened (`c`).
+    pub controller_only: usize,
+    /// One-sided exact McNemar p-value of "this controller is no worse".
+    pub p_value: f64,
+    /// `p_value < WORSE_ALPHA`: marked worse than the yardstick.
+    pub worse: bool,
+}
+
+/// One controller's results over the matrix.
+#[derive(Clone, Debug, Serialize)]
+pub struct ControllerRun {
+    /// The controller.
+    pub controller: String,
+    /// Episodes run in all.
+    pub episodes_run: usize,
+    /// Wall-clock time of its evaluation, s.
+    pub wall_s: f64,
+    /// Episodes per second (in-process, all cores).
+    pub episodes_per_s: f64,
+    /// One result per cell, in the order of [`Report::cells`].
+    #[serde(skip)]
+    pub results: Vec<ScenarioResult>,
+    /// One comparison per cell with the yardstick (`None` for the yardstick
+    /// itself, or without one).
+    #[serde(skip)]
+    pub comparisons: Vec<Option<Comparison>>,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// Base seed.
+    pub seed: u64,
+    /// Episodes per cell outside the paper's five.
+    pub episodes: usize,
+    /// Episodes per cell in the paper's five.
+    pub paper_episodes: usize,
+    /// The fault models.
+    pub models: Vec<ModelChoice>,
+    /// The cells.
+    pub cells: Vec<Cell>,
+    /// The controllers, in the order given.
+    pub runs: Vec<ControllerRun>,
+    /// Index into `runs` of the yardstick (the first oracle controller).
+    pub yardstick: Option<usize>,
+}
+
+/// `P(X ≥ b)` for `X ~ Bin(b + c, ½)`: the exact one-sided McNemar p-value
+/// that the first of two paired methods is not better than the second,
+/// given `b` pairs only the first won and `c` only the second won.
+pub fn mcnemar_one_sided(b: usize, c: usize) -> f64 {
+    let n = b + c;
+    if b == 0 {
+        return 1.0;
+    }
+    // ln C(n, k) by running sums; ½ⁿ in log space (n may exceed 1000).
+    let ln_half_n = n as f64 * 0.5f64.ln();
+    let mut ln_choose = 0.0; // ln C(n, 0)
+    let mut p = 0.0;
+    for k in 0..=n {
+        if k > 0 {
+            ln_choose += ((n - k + 1) as f64).ln() - (k as f64).ln();
+        }
+        if k >= b {
+            p += (ln_choose + ln_half_n).exp();
+        }
+    }
+    p.min(1.0)
+}
+
+/// Compares `ours` with `yardstick` (the same cell: paired by episode).
+pub fn compare(ours: &ScenarioResult, yardstick: &ScenarioResult) -> Comparison {
+    let (mut b, mut c) = (0, 0);
+    for (o, y) in ours.outcomes.iter().zip(&yardstick.outcomes) {
+        debug_assert_eq!(o.seed, y.seed);
+        match (o.success, y.success) {
+            (false, true) => b += 1,
+            (true, false) => c += 1,
+            _ => {}
+        }
+    }
+    let p_value = mcnemar_one_sided(b, c);
+    Comparison {
+        yardstick_rate: yardstick.success_rate,
+        yardstick_only: b,
+        controller_only: c,
+        p_value,
+        worse: p_value < WORSE_ALPHA,
+    }
+}
+
+/// Runs every controller over every cell: the paper's cells with
+/// `paper_episodes` episodes, the others with `episodes`. After each
+/// controller, `progress` gets the report so far (the controllers done, in
+/// the order given; marks once the yardstick has run), so a long run can be
+/// written out as it goes.
+#[allow(clippy::too_many_arguments)]
+pub fn run_report(
+    cfg: &Arc<TaskConfig>,
+    controllers: &[ControllerSpec],
+    cells: Vec<Cell>,
+    models: Vec<ModelChoice>,
+    episodes: usize,
+    paper_episodes: usize,
+    seed: u64,
+    progress: &mut dyn FnMut(&Report),
+) -> Result<Report> {
+    let plan: Vec<(&Scenario, usize)> = cells
+        .iter()
+        .map(|c| (&c.faults, if c.paper { paper_episodes } else { episodes }))
+        .collect();
+    let mut report = Report {
+        seed,
+        episodes,
+        paper_episodes,
+        models,
+        cells: cells.clone(),
+        runs: Vec::new(),
+        yardstick: None,
+    };
+    let mut oracle_flags = Vec::new();
+    for spec in controllers {
+        let started = Instant::now();
+        let results = evaluate_counts(cfg, spec.make.as_ref(), spec.oracle, &plan, seed)?;
+        let wall_s = started.elapsed().as_secs_f64();
+        let episodes_run = plan.iter().map(|p| p.1).sum();
+        report.runs.push(ControllerRun {
+            controller: spec.name.clone(),
+            episodes_run,
+            wall_s,
+            episodes_per_s: episodes_run as f64 / wall_s.max(1e-9),
+            results,
+            comparisons: Vec::new(),
+        });
+        oracle_flags.push(spec.oracle);
+        report.yardstick = oracle_flags.iter().position(|&o| o);
+        report.compare_all();
+        progress(&report);
+    }
+    Ok(report)
+}
+
+/// The rule behind the marks, in words (for the report's header).
+pub fn rule_text(yardstick: Option<&str>) -> String {
+    match yardstick {
+        Some(y) => format!(
+            "**▼** marks a cell where the controller is worse than the yardstick `{y}` (the fault-aware IK that is told which joint failed): \
+             paired by episode (same start pose, same fault draws), exact one-sided McNemar test on the discordant episodes, \
+             p < {WORSE_ALPHA} (b = episodes only the yardstick opened, c = only the controller; p = P(X ≥ b), X ~ Bin(b + c, ½)). \
+             A lower rate that chance explains is not marked."
+        ),
+        None => "No oracle yardstick among the controllers: no cell is marked.".into(),
+    }
+}
+
+fn pct_ci(r: &ScenarioResult) -> String {
+    format!(
+        "{:.0} [{:.0}, {:.0}]",
+        100.0 * r.success_rate,
+        100.0 * r.ci95_low,
+        100.0 * r.ci95_high
+    )
+}
+
+fn time_sd(r: &ScenarioResult) -> String {
+    if r.mean_completion_s.is_nan() {
+        "–".into()
+    } else {
+        format!("{:.2} ± {:.2} s", r.mean_completion_s, r.std_completion_s)
+    }
+}
+
+fn mark(c: &Option<Comparison>) -> &'static str {
+    match c {
+        Some(c) if c.worse => " **▼**",
+        _ => "",
+    }
+}
+
+impl Report {
+    /// (Re)computes every run's comparisons with the yardstick.
+    fn compare_all(&mut self) {
+        let reference = self.yardstick.map(|y| self.runs[y].results.clone());
+        let y = self.yardstick;
+        for (k, run) in self.runs.iter_mut().enumerate() {
+            run.comparisons = match &reference {
+                Some(yr) => run
+                    .results
+                    .iter()
+                    .zip(yr)
+                    .map(|(r, y_r)| (Some(k) != y).then(|| compare(r, y_r)))
+                    .collect(),
+                None => vec![None; run.results.len()],
+            };
+        }
+    }
+
+    fn cell_index(&self, scenario: &str, joint: &str, model: &str) -> Option<usize> {
+        self.cells
+            .iter()
+            .position(|c| c.scenario == scenario && c.joint == joint && c.model == model)
+    }
+
+    /// The paper's five cells, in table order (those present).
+    pub fn paper_cells(&self) -> Vec<usize> {
+        PAPER_SCENARIOS
+            .iter()
+            .filter_map(|s| self.cells.iter().position(|c| c.paper && c.scenario == *s))
+            .collect()
+    }
+
+    /// The report as Markdown; `preamble` (the command, the machine) goes
+    /// under the title.
+    pub fn to_markdown(&self, preamble: &str) -> String {
+        let mut s = String::from("# ftc evaluation report\n\n");
+        s += preamble;
+        if !preamble.ends_with('\n') {
+            s.push('\n');
+        }
+        writeln!(
+            s,
+            "\nSeed {}; {} episodes per cell in the paper's five scenarios, {} in every other cell. \
+             Success = drawer open > 0.37 m within 8.33 s; [ , ] = 95 % Wilson interval; times are of the successful episodes (mean ± sd).\n",
+            self.seed, self.paper_episodes, self.episodes
+        )
+        .ok();
+        let yname = self.yardstick.map(|y| self.runs[y].controller.as_str());
+        writeln!(s, "{}\n", rule_text(yname)).ok();
+        s += "| controller | episodes | wall s | episodes/s (in-process) |\n|---|---|---|---|\n";
+        for r in &self.runs {
+            writeln!(
+                s,
+                "| `{}` | {} | {:.1} | {:.1} |",
+                r.controller, r.episodes_run, r.wall_s, r.episodes_per_s
+            )
+            .ok();
+        }
+
+        // The paper's table, side by side.
+        let paper = self.paper_cells();
+        if !paper.is_empty() {
+            s += "\n## The paper's scenarios (panda_joint3 stuck at 0 rad), success % and completion s\n\n| scenario | paper |";
+            for r in &self.runs {
+                write!(s, " `{}` |", r.controller).ok();
+            }
+            s += "\n|---|---|";
+            s += &"---|".repeat(self.runs.len());
+            s.push('\n');
+            for &k in &paper {
+                let c = &self.cells[k];
+                let p = PAPER_TABLE.iter().find(|p| p.0 == c.scenario);
+                write!(
+                    s,
+                    "| {} | {} |",
+                    c.scenario,
+                    p.map_or("–".into(), |p| format!("{:.0} %, {:.2} s", p.1, p.2))
+                )
+                .ok();
+                for r in &self.runs {
+                    let res = &r.results[k];
+                    write!(
+                        s,
+                        " {}{}, {} |",
+                        pct_ci(res),
+                        mark(&r.comparisons[k]),
+                        time_sd(res)
+                    )
+                    .ok();
+                }
+                s.push('\n');
+            }
+            s += "\n### Detail: how the drawer was opened (paper's scenarios)\n\n";
+            s += "Grasped = share of the successes opened with both fingers around the handle for ≥ 90 % of the drawer's travel; peak EE = highest hand (TCP) speed, m/s; peak joint = highest joint speed / its limit.\n\n";
+            s += "| scenario | controller | success % [95 % CI] | completion | grasped % | peak EE m/s | peak joint / limit |\n|---|---|---|---|---|---|---|\n";
+            for &k in &paper {
+                for r in &self.runs {
+                    let res = &r.results[k];
+                    writeln!(
+                        s,
+                        "| {} | `{}` | {}{} | {} | {} | {:.2} | {:.2} |",
+                        self.cells[k].scenario,
+                        r.controller,
+                        pct_ci(res),
+                        mark(&r.comparisons[k]),
+                        time_sd(res),
+                        if res.grasp_fraction.is_nan() {
+                            "–".into()
+                        } else {
+                            format!("{:.0}", 100.0 * res.grasp_fraction)
+                        },
+                        res.peak_ee_speed,
+                        res.peak_joint_speed_ratio
+                    )
+                    .ok();
+                }
+            }
+        }
+
+        // Summary per model.
+        s += "\n## Summary over the matrix (every arm joint × schedule)\n\nMean success % over the model's cells (the four fault schedules × the joints), and how many cells are marked ▼.\n\n| fault model |";
+        for r in &self.runs {
+            write!(s, " `{}` |", r.controller).ok();
+        }
+        s += "\n|---|";
+        s += &"---|".repeat(self.runs.len());
+        s.push('\n');
+        for m in &self.models {
+            let idx: Vec<usize> = (0..self.cells.len())
+                .filter(|&k| self.cells[k].model == m.name)
+                .collect();
+            write!(s, "| {} |", model_title(m)).ok();
+            for r in &self.runs {
+                let mean = idx.iter().map(|&k| r.results[k].success_rate).sum::<f64>()
+                    / idx.len().max(1) as f64;
+                let marked = idx
+                    .iter()
+                    .filter(|&&k| r.comparisons[k].is_some_and(|c| c.worse))
+                    .count();
+                if r.comparisons.iter().all(Option::is_none) {
+                    write!(s, " {:.1} |", 100.0 * mean).ok();
+                } else {
+                    write!(s, " {:.1} ({marked} of {} ▼) |", 100.0 * mean, idx.len()).ok();
+                }
+            }
+            s.push('\n');
+        }
+
+        // The matrix, one table per model.
+        let joints: Vec<&str> = {
+            let mut j: Vec<&str> = Vec::new();
+            for c in &self.cells {
+                if !c.joint.is_empty() && !j.contains(&c.joint.as_str()) {
+                    j.push(&c.joint);
+                }
+            }
+            j
+        };
+        if let Some(k) = self.cell_index("no_fault", "", "") {
+            s += "\n## No fault\n\n|";
+            for r in &self.runs {
+                write!(s, " `{}` |", r.controller).ok();
+            }
+            s += "\n|";
+            s += &"---|".repeat(self.runs.len());
+            s += "\n|";
+            for r in &self.runs {
+                write!(s, " {}{} |", pct_ci(&r.results[k]), mark(&r.comparisons[k])).ok();
+            }
+            s.push('\n');
+        }
+        for m in &self.models {
+            writeln!(s, "\n## Fault model: {}\n", model_title(m)).ok();
+            s += "Success % [95 % CI] per schedule and faulted joint.\n\n| schedule | joint |";
+            for r in &self.runs {
+                write!(s, " `{}` |", r.controller).ok();
+            }
+            s += "\n|---|---|";
+            s += &"---|".repeat(self.runs.len());
+            s.push('\n');
+            for sc in PAPER_SCENARIOS.iter().skip(1) {
+                for j in &joints {
+                    let Some(k) = self.cell_index(sc, j, &m.name) else {
+                        continue;
+                    };
+                    write!(s, "| {sc} | {j} |").ok();
+                    for r in &self.runs {
+                        write!(s, " {}{} |", pct_ci(&r.results[k]), mark(&r.comparisons[k])).ok();
+                    }
+                    s.push('\n');
+                }
+            }
+        }
+        s
+    }
+
+    /// The report as CSV, one line per (controller, cell).
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from(
+            "controller,scenario,faulted_joint,model,fault_model,paper_cell,episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio,yardstick_rate,yardstick_only,controller_only,p_value,worse_than_yardstick\n",
+        );
+        for run in &self.runs {
+            for (k, cell) in self.cells.iter().enumerate() {
+                let r = &run.results[k];
+                let cmp = run.comparisons[k];
+                writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    run.controller,
+                    cell.scenario,
+                    cell.joint,
+                    cell.model.replace(',', ";"),
+                    r.fault_model,
+                    u8::from(cell.paper),
+                    r.episodes,
+                    r.successes,
+                    r.success_rate,
+                    r.ci95_low,
+                    r.ci95_high,
+                    r.mean_completion_s,
+                    r.std_completion_s,
+                    r.grasp_fraction,
+                    r.peak_ee_speed,
+                    r.peak_joint_speed_ratio,
+                    cmp.map_or(String::new(), |c| c.yardstick_rate.to_string()),
+                    cmp.map_or(String::new(), |c| c.yardstick_only.to_string()),
+                    cmp.map_or(String::new(), |c| c.controller_only.to_string()),
+                    cmp.map_or(String::new(), |c| c.p_value.to_string()),
+                    cmp.map_or(String::new(), |c| u8::from(c.worse).to_string()),
+                )
+                .ok();
+            }
+        }
+        s
+    }
+
+    /// The report as JSON: the settings, each controller's run, and per
+    /// cell and controller the result (without the per-episode list; instead
+    /// `success_pattern`, one `1`/`0` per episode in seed order, and the
+    /// reset seeds of the first success and failure, for `ftc episode`), and
+    /// the comparison with the yardstick.
+    pub fn to_json(&self) -> serde_json::Value {
+        let cells: Vec<serde_json::Value> = self
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(k, cell)| {
+                let per: serde_json::Map<String, serde_json::Value> = self
+                    .runs
+                    .iter()
+                    .map(|run| {
+                        let r = &run.results[k];
+                        let mut v = serde_json::to_value(r).unwrap_or_default();
+                        if let Some(o) = v.as_object_mut() {
+                            o.remove("outcomes");
+                            o.insert(
+                                "success_pattern".into(),
+                                r.outcomes
+                                    .iter()
+                                    .map(|e| if e.success { '1' } else { '0' })
+                                    .collect::<String>()
+                                    .into(),
+                            );
+                            o.insert(
+                                "first_success_seed".into(),
+                                r.outcomes.iter().find(|e| e.success).map(|e| e.seed).into(),
+                            );
+                            o.insert(
+                                "first_failure_seed".into(),
+                                r.outcomes
+                                    .iter()
+                                    .find(|e| !e.success)
+                                    .map(|e| e.seed)
+                                    .into(),
+                            );
+                            o.insert(
+                                "vs_yardstick".into(),
+                                serde_json::to_value(run.comparisons[k]).unwrap_or_default(),
+                            );
+                        }
+                        (run.controller.clone(), v)
+                    })
+                    .collect();
+                serde_json::json!({
+                    "scenario": cell.scenario,
+                    "joint": cell.joint,
+                    "model": cell.model,
+                    "paper_cell": cell.paper,
+                    "results": per,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "seed": self.seed,
+            "episodes": self.episodes,
+            "paper_episodes": self.paper_episodes,
+            "models": self.models.iter().map(|m| serde_json::json!({"name": m.name, "model": crate::eval::model_label(&m.model)})).collect::<Vec<_>>(),
+            "rule": rule_text(self.yardstick.map(|y| self.runs[y].controller.as_str())),
+            "yardstick": self.yardstick.map(|y| self.runs[y].controller.clone()),
+            "controllers": self.runs,
+            "cells": cells,
+        })
+    }
+}
+
+fn model_title(m: &ModelChoice) -> String {
+    let label = crate::eval::model_label(&m.model);
+    match m.name.as_str() {
+        "paper" => format!("paper ({label} rad, the authors' fault)"),
+        "locked" => "locked (brake at the angle where it failed)".into(),
+        "limp" => "limp (no torque)".into(),
+        n if n.starts_with("weak") => {
+            format!("{n} (effort limit × {})", label.trim_start_matches("weak "))
+        }
+        n => format!("{n} ({label})"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mcnemar_matches_binomial_tails() {
+        // b = 5, c = 0: ½⁵ = 0.03125 (the smallest b that is significant alone).
+        assert!((mcnemar_one_sided(5, 0) - 0.03125).abs() < 1e-12);
+        assert!(mcnemar_one_sided(4, 0) > WORSE_ALPHA);
+        // b = 1, c = 0 (19 of 20 against 20 of 20): p = 0.5, not marked.
+        assert!((mcnemar_one_sided(1, 0) - 0.5).abs() < 1e-12);
+        // b = 0: p = 1; symmetric b = c: p > ½.
+        assert_eq!(mcnemar_one_sided(0, 7), 1.0);
+        assert!(mcnemar_one_sided(6, 6) > 0.5);
+        // b = 8, c = 2: P(X ≥ 8 | Bin(10, ½)) = 56/1024.
+        assert!((mcnemar_one_sided(8, 2) - 56.0 / 1024.0).abs() < 1e-12);
+        // Large n stays finite and in [0, 1].
+        let p = mcnemar_one_sided(700, 600);
+        assert!(p.is_finite() && p > 0.0 && p < 0.01, "{p}");
+    }
+
+    #[test]
+    fn model_names_parse_and_bad_ones_carry_the_value() {
+        assert_eq!(
+            ModelChoice::parse("paper").unwrap().model,
+            FaultModel::StuckAt(0.0)
+        );
+        assert_eq!(
+            ModelChoice::parse("locked").unwrap().model,
+            FaultModel::Locked
+        );
+        assert_eq!(ModelChoice::parse("limp").unwrap().model, FaultModel::Limp);
+        assert_eq!(
+            ModelChoice::parse("weak").unwrap().model,
+            FaultModel::Weak(DEFAULT_WEAK_SCALE)
+        );
+        assert_eq!(
+            ModelChoice::parse("weak:0.5").unwrap().model,
+            FaultModel::Weak(0.5)
+        );
+        assert_eq!(
+            ModelChoice::parse("stuck_at:-0.4").unwrap().model,
+            FaultModel::StuckAt(-0.4)
+        );
+        for bad in ["frozen", "weak:2", "weak:x", "stuck_at"] {
+            let e = ModelChoice::parse(bad).unwrap_err().to_string();
+            assert!(
+                e.contains(bad.split(':').next_back().unwrap()),
+                "{bad}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn joints_parse() {
+        let names = ARM_JOINTS;
+        assert_eq!(parse_joints("all", &names).unwrap().len(), 7);
+        assert_eq!(
+            parse_joints("panda_joint2, panda_joint5", &names).unwrap(),
+            vec!["panda_joint2", "panda_joint5"]
+        );
+        let e = parse_joints("panda_joint9", &names)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("panda_joint9"), "{e}");
+    }
+
+    #[test]
+    fn matrix_has_every_joint_model_and_schedule_once() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let joints: Vec<String> = ARM_JOINTS.iter().map(|s| s.to_string()).collect();
+        let models = ModelChoice::parse_list("paper,locked,limp,weak").unwrap();
+        let cells = fault_matrix(&cfg, &joints, &models).unwrap();
+        assert_eq!(cells.len(), 1 + 4 * 4 * 7);
+        assert_eq!(cells.iter().filter(|c| c.paper).count(), 5);
+        let c = cells
+            .iter()
+            .find(|c| {
+                c.scenario == "works_second_half" && c.joint == "panda_joint6" && c.model == "limp"
+            })
+            .unwrap();
+        assert_eq!(c.faults.faults.len(), 1);
+        assert_eq!(c.faults.faults[0].joint, "panda_joint6");
+        assert_eq!(c.faults.faults[0].model, FaultModel::Limp);
+        assert_eq!(
+            c.faults.faults[0].schedule,
+            crate::fault::FaultSchedule::FirstHalf { switch: 255 }
+        );
+    }
+}
+
+#[cfg(test)]
+mod episode_tests {
+    use super::*;
+    use crate::controller::{run_episode, IkBaseline, IkBaselineConfig, IkMode};
+    use crate::env::{DrawerEnv, FaultPlan};
+    use crate::fault::derive_seed;
+
+    fn ik(cfg: &Arc<TaskConfig>, mode: IkMode) -> Result<Box<dyn Controller>> {
+        Ok(Box::new(IkBaseline::new(
+            mode,
+            IkBaselineConfig::shipped()?,
+            Arc::clone(cfg),
+        )?))
+    }
+
+    /// Regression: outcomes depended on how the episodes were split over
+    /// the worker threads (a reused scene after an episode with contacts
+    /// differs from a fresh one). Each episode must equal the one a fresh
+    /// `ftc episode` runs, with any number of threads.
+    #[test]
+    fn evaluation_is_the_same_episode_whatever_the_thread_split() {
+        let cfg = Arc::new(TaskConfig::shipped().unwrap());
+        let names = cfg.joint_names();
+        let scenarios: Vec<Scenario> = ["works_second_half", "permanent"]
+            .iter()
+            .map(|n| Scenario::load_named(n, &names).unwrap())
+            .collect();
+        let make = || ik(&cfg, IkMode::FaultAware);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| crate::eval::evaluate(&cfg, &make, false, &scenarios, 3, 0).unwrap())
+        };
+        let one = run(1);
+        let two = run(2);
+        for (a, b) in one.iter().zip(&two) {
+            assert_eq!(a.outcomes, b.outcomes, "{}", a.scenario);
+        }
+        // And each is the fresh single episode.
+        for (sc, row) in scenarios.iter().zip(&one) {
+            for (i, o) in row.outcomes.iter().enumerate() {
+                let mut env = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
+                env.set_fault_plan(FaultPlan::Scenario(sc.clone()));
+                let s = derive_seed(0, i as u64);
+                env.reset(s);
+                let mut c = make().unwrap();
+                let stats = run_episode(&mut env, c.as_mut(), false);
+                assert_eq!(o.success, stats.success, "{} episode {i}", sc.name);
+                assert_eq!(
+                    o.completion_s, stats.completion_time_s,
+                    "{} episode {i}",
+                    sc.name
+                );
+            }
+        }
+    }
+
+    /// The traced episode is the same episode as `run_episode`'s, and the
+    /// trace starts at the TCP's start pose on the desired path.
+    #[test]
+    fn trace_is_the_same_episode_and_starts_on_the_path() {
+        let cfg = Arc::new(TaskConfig::shipped().unwrap());
+        let names = cfg.joint_names();
+        let sc = Scenario::load_named("permanent", &names).unwrap();
+        let fresh = || {
+            let mut env = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
+            env.set_fault_plan(FaultPlan::Scenario(sc.clone()));
+            env.reset(7);
+            env
+        };
+        let mut env = fresh();
+        let mut c = ik(&cfg, IkMode::FaultAwareOracle).unwrap();
+        let plain = run_episode(&mut env, c.as_mut(), true);
+        let mut env = fresh();
+        let mut c = ik(&cfg, IkMode::FaultAwareOracle).unwrap();
+        let (traced, rows) = trace::trace_episode(
+            &mut env,
+            c.as_mut(),
+            true,
+            &IkBaselineConfig::shipped().unwrap(),
+        )
+        .unwrap();
+        assert_eq!(plain, traced);
+        assert_eq!(rows.len() as u32, traced.steps + 1);
+        let first = rows[0];
+        for k in 0..3 {
+            assert!((first.tcp[k] - first.desired[k]).abs() < 1e-9, "{first:?}");
+        }
+        // The TCP from the kinematics matches the physics' TCP in the world.
+        let p = env.scene().tcp_pose().translation.vector;
+        let last = rows.last().unwrap();
+        for k in 0..3 {
+            assert!((last.tcp[k] - p[k]).abs() < 5e-3, "{:?} vs {p:?}", last.tcp);
+        }
+        // Row 0 is the reset state, before any step: no fault has acted yet.
+        assert!(rows[1..].iter().all(|r| r.fault_active[2]));
+        let csv = trace::trace_to_csv(&rows);
+        assert_eq!(csv.lines().count(), rows.len() + 1);
+        assert_eq!(
+            csv.lines().next().unwrap().split(',').count(),
+            csv.lines().nth(1).unwrap().split(',').count()
+        );
+    }
+}

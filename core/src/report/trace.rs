@@ -1,0 +1,236 @@
+//! Per-step traces of one episode, for the plots: joint angles and targets,
+//! the tool centre point (TCP) from the core's forward kinematics, the IK
+//! baseline's desired p_i → p_d → p_p path, the drawer opening and which
+//! joints have an active fault.
+
+use std::fmt::Write as _;
+
+use crate::controller::{Controller, ControllerInput, DrawerTrajectory, IkBaselineConfig, Phase};
+use crate::driver::DriverHealth;
+use crate::env::DrawerEnv;
+use crate::error::Result;
+use crate::kinematics::JointVector;
+use crate::physics::NUM_JOINTS;
+use crate::task::EpisodeStats;
+
+/// The state after one control step (row 0: the state at the reset).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TraceRow {
+    /// Control steps taken.
+    pub step: u32,
+    /// Time since the episode start, s.
+    pub time_s: f64,
+    /// Measured joint positions (7 rad, 2 m).
+    pub position: [f64; NUM_JOINTS],
+    /// The joint targets the drives held during the last step (7 rad, 2 m;
+    /// after clamping to the limits).
+    pub target: [f64; NUM_JOINTS],
+    /// TCP position in the world frame, m (forward kinematics of the measured joints).
+    pub tcp: [f64; 3],
+    /// The IK baseline's desired TCP position at this time, world frame, m.
+    pub desired: [f64; 3],
+    /// The phase of the desired path at this time.
+    pub phase: Phase,
+    /// Drawer opening, m.
+    pub drawer_m: f64,
+    /// Which arm joints had an active fault during the last step.
+    pub fault_active: [bool; 7],
+    /// Both fingers hold the handle bar.
+    pub grasping: bool,
+}
+
+/// Runs `controller` for one episode on `env` (reset beforehand by the
+/// caller), as [`crate::controller::run_episode`] does, recording every step.
+/// The desired path is the one the IK baseline plans from the episode's
+/// start pose with `ik` (written for every controller, as a reference).
+pub fn trace_episode(
+    env: &mut DrawerEnv,
+    controller: &mut dyn Controller,
+    oracle: bool,
+    ik: &IkBaselineConfig,
+) -> Result<(EpisodeStats, Vec<TraceRow>)> {
+    let cfg = std::sync::Arc::clone(env.config());
+    let base = cfg.scene.robot_base.isometry();
+    let tcp_world = |env: &DrawerEnv| -> [f64; 3] {
+        let q = JointVector::from_column_slice(&env.state().position[..7]);
+        let p =
+            base * nalgebra::Point3::from(env.scene().kinematics().forward(&q).translation.vector);
+        [p.x, p.y, p.z]
+    };
+    let q0 = JointVector::from_column_slice(&env.state().position[..7]);
+    let start = env.scene().kinematics().forward(&q0);
+    let path = DrawerTrajectory::new(&cfg, ik, start)?;
+    let desired = |t: f64| -> ([f64; 3], Phase) {
+        let p = base * nalgebra::Point3::from(path.sample(t).0.translation.vector);
+        ([p.x, p.y, p.z], path.phase(t))
+    };
+    let row = |env: &DrawerEnv, grasping: bool| -> TraceRow {
+        let (d, phase) = desired(env.time());
+        let state = env.state();
+        TraceRow {
+            step: env.step_index(),
+            time_s: env.time(),
+            position: state.position,
+            target: *env.targets(),
+            tcp: tcp_world(env),
+            desired: d,
+            phase,
+            drawer_m: state.drawer_position,
+            fault_active: std::array::from_fn(|i| env.drivers()[i].is_fault_active()),
+            grasping,
+        }
+    };
+    let mut rows = vec![row(env, false)];
+    controller.reset(&env.state().position);
+    let mut out = [0.0; NUM_JOINTS];
+    loop {
+        let faults: [bool; 7] =
+            std::array::from_fn(|i| matches!(env.health(i), DriverHealth::Fault(_)));
+        let state = *env.state();
+        let input = ControllerInput {
+            step: env.step_index(),
+            time_s: env.time(),
+            position: &state.position,
+            velocity: &state.velocity,
+            drawer_position: state.drawer_position,
+            drawer_velocity: state.drawer_velocity,
+            oracle_faults: oracle.then_some(&faults),
+        };
+        controller.update(&input, &mut out);
+        match env.step_targets(&out) {
+            Ok(r) => {
+                rows.push(row(env, r.grasping));
+                if r.done {
+                    break;
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    Ok((*env.stats(), rows))
+}
+
+/// The CSV header of [`trace_to_csv`].
+pub fn trace_header() -> String {
+    let mut h = String::from("step,time_s");
+    for i in 1..=7 {
+        write!(h, ",q{i}").ok();
+    }
+    h += ",finger1,finger2";
+    for i in 1..=7 {
+        write!(h, ",target_q{i}").ok();
+    }
+    h += ",target_finger1,target_finger2,tcp_x,tcp_y,tcp_z,desired_x,desired_y,desired_z,phase,drawer_m";
+    for i in 1..=7 {
+        write!(h, ",fault_j{i}").ok();
+    }
+    h += ",grasping";
+    h
+}
+
+/// The trace as CSV: one line per row, angles in rad, fingers and positions
+/// in m, flags 0/1, `phase` one of `to_pregrasp`, `approach`, `close`,
+/// `pull`, `hold`.
+pub fn trace_to_csv(rows: &[TraceRow]) -> String {
+    let mut s = trace_header();
+    s.push('\n');
+    for r in rows {
+        write!(s, "{},{:.6}", r.step, r.time_s).ok();
+        for v in r.position.iter().chain(&r.target) {
+            write!(s, ",{v:.6}").ok();
+        }
+        for v in r.tcp.iter().chain(&r.desired) {
+            write!(s, ",{v:.6}").ok();
+        }
+        write!(s, ",{},{:.6}", phase_name(r.phase), r.drawer_m).ok();
+        for f in r.fault_active {
+            write!(s, ",{}", u8::from(f)).ok();
+        }
+        writeln!(s, ",{}", u8::from(r.grasping)).ok();
+    }
+    s
+}
+
+/// The IK baseline's desired TCP path from the start configuration `start`
+/// (7 rad + 2 m) over the whole episode (one point per control step, world
+/// frame, m), whatever the episode did, with the paper's key poses flagged.
+pub fn desired_path(
+    env: &DrawerEnv,
+    start: &[f64; NUM_JOINTS],
+    ik: &IkBaselineConfig,
+) -> Result<Vec<PathPoint>> {
+    let cfg = env.config();
+    let base = cfg.scene.robot_base.isometry();
+    let q0 = JointVector::from_column_slice(&start[..7]);
+    let path = DrawerTrajectory::new(cfg, ik, env.scene().kinematics().forward(&q0))?;
+    let world = |p: &nalgebra::Isometry3<f64>| {
+        let w = base * nalgebra::Point3::from(p.translation.vector);
+        [w.x, w.y, w.z]
+    };
+    let dt = cfg.timing.control_dt_s();
+    let mut out: Vec<PathPoint> = (0..=cfg.timing.episode_steps)
+        .map(|k| {
+            let t = k as f64 * dt;
+            PathPoint {
+                time_s: t,
+                position: world(&path.sample(t).0),
+                phase: path.phase(t),
+                key: "",
+            }
+        })
+        .collect();
+    let (pi, pd, pp) = path.key_poses();
+    for (key, pose) in [("p_i", pi), ("p_d", pd), ("p_p", pp)] {
+        out.push(PathPoint {
+            time_s: f64::NAN,
+            position: world(&pose),
+            phase: Phase::Hold,
+            key,
+        });
+    }
+    Ok(out)
+}
+
+/// One point of [`desired_path`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathPoint {
+    /// Time on the path, s (NaN for the key poses).
+    pub time_s: f64,
+    /// Desired TCP position, world frame, m.
+    pub position: [f64; 3],
+    /// The path's phase at this time.
+    pub phase: Phase,
+    /// `p_i`, `p_d`, `p_p` for the paper's three poses (appended at the end), else empty.
+    pub key: &'static str,
+}
+
+fn phase_name(p: Phase) -> &'static str {
+    match p {
+        Phase::ToPregrasp => "to_pregrasp",
+        Phase::Approach => "approach",
+        Phase::Close => "close",
+        Phase::Pull => "pull",
+        Phase::Hold => "hold",
+    }
+}
+
+/// [`desired_path`] as CSV: `time_s,x,y,z,phase,key`.
+pub fn path_to_csv(points: &[PathPoint]) -> String {
+    let mut s = String::from("time_s,x,y,z,phase,key\n");
+    for p in points {
+        let [x, y, z] = p.position;
+        writeln!(
+            s,
+            "{},{x:.6},{y:.6},{z:.6},{},{}",
+            if p.time_s.is_nan() {
+                String::new()
+            } else {
+                format!("{:.6}", p.time_s)
+            },
+            phase_name(p.phase),
+            p.key
+        )
+        .ok();
+    }
+    s
+}

@@ -1,0 +1,474 @@
+"""The /ppo_policy node in the real graph: panda_sim and ppo_policy as separate processes.
+
+Each test starts ``nodes/src/bin/ppo_policy.rs`` (and, except for the NaN test,
+``nodes/src/bin/panda_sim.rs``) on a ROS domain of its own (ros_harness.py) and drives it from
+rclpy:
+
+- the shipped policy (policies/default.onnx) runs a full lockstep episode with panda_joint3
+  stuck, with the outcome of the in-process ``ftc episode`` for the same seed;
+- a swap during an episode changes the active policy (ActivePolicy's content hash) while the
+  lockstep steps keep coming, one per command;
+- bad policy files (empty, truncated, random bytes, wrong input/output width, other joint order,
+  other task version, a network that gives NaN, no metadata) are each refused with their own
+  message while commands keep flowing and the running policy stays;
+- ``ros2 param set``-style SetParameters on ``policy_path`` swaps (a bad file is refused), and
+  on ``controller`` switches policy → ik → policy;
+- NaN in /joint_states (published by the test, no simulator) makes the node hold the arm.
+
+The test policy files are ftc-policy's fixtures (policy/tests/fixtures, made by
+make_fixtures.py), with their ``task_version`` set to the shipped task's where the test needs the
+task check to pass (the fixtures carry a fixed placeholder version so that task edits leave them
+valid for the Rust tests).
+
+Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import onnx
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.qos import (
+    DurabilityPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from ros_harness import REPO, Probe, RustBinaries, RustNodeLauncher, Target
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+try:
+    from ftc_interfaces.msg import ActivePolicy, EpisodeStatus
+    from ftc_interfaces.srv import SwapPolicy
+except ImportError:  # interface package not built into this venv
+    pytest.skip(
+        "ftc_interfaces not built: run scripts/build-interfaces.sh",
+        allow_module_level=True,
+    )
+
+SIM = Target("ftc-nodes", "panda_sim")
+POLICY = Target("ftc-nodes", "ppo_policy")
+FTC = Target("ftc-cli", "ftc")
+NODE = "ppo_policy"
+SHIPPED = REPO / "policies" / "default.onnx"
+FIXTURES = REPO / "policy" / "tests" / "fixtures"
+EPISODE_STEPS = 500  # assets/task.yaml timing.episode_steps
+EPISODE_TIMEOUT_S = 180.0
+JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
+    "panda_finger_joint1",
+    "panda_finger_joint2",
+]
+LATCHED = QoSProfile(
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+# Each bad file, with a substring only its refusal carries.
+BAD_FILES = {
+    "empty.onnx": "the file is empty (0 bytes)",
+    "truncated.onnx": "not a readable ONNX model (1921 bytes",
+    "random_bytes.onnx": "not a readable ONNX model (2048 bytes",
+    "wrong_input_24.onnx": 'input "obs" has shape [batch, 24]',
+    "wrong_output_8.onnx": 'output "action" has shape [batch, 8]',
+    "joint_order.onnx": "joint order differs at index",
+    "other_task.onnx": "trained on task task-fnv1a64:0123456789abcdef",
+    "nan_output.onnx": "must be finite and within [-1, 1]",
+    "no_metadata.onnx": 'metadata key "contract_version" is missing',
+    "float64_input.onnx": "has element type double, expected float32",
+}
+
+
+def fnv1a64(data: bytes) -> int:
+    h = 0xCBF29CE484222325
+    for b in data:
+        h ^= b
+        h = (h * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+TASK_VERSION = (
+    f"task-fnv1a64:{fnv1a64((REPO / 'assets' / 'task.yaml').read_bytes()):016x}"
+)
+
+
+def sha256(path: Path) -> str:
+    return "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def policies(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The fixtures, those that parse as ONNX with the shipped task's version (other_task.onnx
+    keeps its other one), the rest copied as they are; plus ``valid.onnx``, a second policy the
+    node accepts."""
+    out = tmp_path_factory.mktemp("policies")
+    for name in [*BAD_FILES, "valid.onnx"]:
+        src = FIXTURES / name
+        try:
+            model = onnx.load(str(src))
+        except Exception:  # noqa: BLE001 - not ONNX on purpose: copied as is
+            shutil.copy(src, out / name)
+            continue
+        if name != "other_task.onnx":
+            for prop in model.metadata_props:
+                if prop.key == "task_version":
+                    prop.value = TASK_VERSION
+        onnx.save(model, str(out / name))
+    return out
+
+
+class Watch:
+    """Observers of the graph: episode status, commands, active policy, diagnostics."""
+
+    def __init__(self, probe: Probe) -> None:
+        self.probe = probe
+        self.statuses: list = []
+        self.commands: list[list[float]] = []
+        self.active: list = []
+        self.diagnostics: list = []
+        node = probe.node
+        node.create_subscription(
+            EpisodeStatus,
+            "/panda_sim/episode_status",
+            self.statuses.append,
+            qos_profile_sensor_data,
+        )
+        node.create_subscription(
+            Float64MultiArray,
+            "/panda_sim/commands",
+            lambda m: self.commands.append(list(m.data)),
+            qos_profile_sensor_data,
+        )
+        node.create_subscription(
+            ActivePolicy, "/ppo_policy/active_policy", self.active.append, LATCHED
+        )
+        node.create_subscription(
+            DiagnosticArray,
+            "/diagnostics",
+            self.diagnostics.append,
+            qos_profile_sensor_data,
+        )
+
+    @property
+    def last(self):
+        return self.statuses[-1] if self.statuses else None
+
+    def ended(self) -> bool:
+        s = self.last
+        return s is not None and (s.success or s.step >= EPISODE_STEPS)
+
+    def status(self, name: str) -> DiagnosticStatus | None:
+        for array in reversed(self.diagnostics):
+            for s in array.status:
+                if s.name == name:
+                    return s
+        return None
+
+    def active_is(self, **want) -> bool:
+        return bool(self.active) and all(
+            getattr(self.active[-1], k) == v for k, v in want.items()
+        )
+
+    def more_commands(self, n: int, timeout: float = 10.0) -> bool:
+        start = len(self.commands)
+        return self.probe.spin_until(lambda: len(self.commands) >= start + n, timeout)
+
+
+def value(status: DiagnosticStatus, key: str) -> str:
+    return next(kv.value for kv in status.values if kv.key == key)
+
+
+def start_graph(
+    rust_node: RustNodeLauncher,
+    stepping: str,
+    scenario: str = "no_fault",
+    seed: int = 0,
+    policy_args: tuple[str, ...] = (),
+):
+    """The controller first (it listens when the simulator publishes its first state)."""
+    policy = rust_node(
+        POLICY, NODE, args=["--ros-args", *policy_args] if policy_args else []
+    )
+    sim = rust_node(
+        SIM,
+        "panda_sim",
+        args=[
+            "--ros-args",
+            "-p",
+            f"stepping_mode:={stepping}",
+            "-p",
+            f"scenario:={scenario}",
+            "-p",
+            f"seed:={seed}",
+        ],
+    )
+    return policy, sim
+
+
+def swap(probe: Probe, path: Path):
+    return probe.call(
+        SwapPolicy,
+        "/ppo_policy/swap_policy",
+        SwapPolicy.Request(path=str(path)),
+        timeout=30.0,
+    )
+
+
+def set_param(probe: Probe, name: str, text: str):
+    v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text)
+    req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
+    return probe.call(
+        SetParameters, f"/{NODE}/set_parameters", req, timeout=30.0
+    ).results[0]
+
+
+def in_process(ftc: str, controller: str, scenario: str, seed: int) -> float | None:
+    """Completion time of ``ftc episode`` (in-process), or None if the drawer did not open."""
+    proc = subprocess.run(
+        [
+            ftc,
+            "episode",
+            "--controller",
+            controller,
+            "--scenario",
+            scenario,
+            "--seed",
+            str(seed),
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode in (0, 1), proc.stderr
+    if proc.returncode == 1:
+        return None
+    m = re.search(r"OPENED at t = ([0-9.]+) s", proc.stdout)
+    assert m, proc.stdout
+    return float(m.group(1))
+
+
+def test_the_shipped_policy_opens_the_drawer_with_joint3_stuck_like_in_process(
+    probe: Probe, rust_node: RustNodeLauncher, rust_binaries: RustBinaries
+) -> None:
+    watch = Watch(probe)
+    policy, sim = start_graph(rust_node, "lockstep", "permanent")
+    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), (
+        f"the episode did not end; last {watch.last}; {sim.describe()}\n{policy.describe()}"
+    )
+    last = watch.last
+    assert watch.active_is(
+        path=str(SHIPPED.resolve()), content_hash=sha256(SHIPPED), controller="policy"
+    ), watch.active[-1:]
+    assert watch.active[-1].contract_version == "ftc-policy/1"
+    want = in_process(str(rust_binaries.path(FTC)), str(SHIPPED), "permanent", 0)
+    got = last.completion_time_s if last.success else None
+    print(f"policy / permanent: graph {got}, in-process {want}, {last.step} steps")
+    assert want is not None, "the shipped policy should open the drawer in-process"
+    assert got is not None and abs(got - want) <= 0.006, (got, want)
+    probe.spin_until(
+        lambda: (
+            (c := watch.status("ppo_policy: controller")) is not None
+            and int(value(c, "commands_sent")) >= last.step
+        ),
+        5.0,
+    )
+    c = watch.status("ppo_policy: controller")
+    assert value(c, "controller") == "policy"
+    assert value(c, "refused_inputs") == "0" and value(c, "holds") == "0", c
+    assert policy.alive() and sim.alive()
+
+
+def test_a_swap_during_an_episode_changes_the_policy_with_no_gap(
+    probe: Probe, rust_node: RustNodeLauncher, policies: Path
+) -> None:
+    watch = Watch(probe)
+    policy, sim = start_graph(rust_node, "lockstep", "no_fault")
+    assert probe.spin_until(
+        lambda: watch.last is not None and watch.last.step > 20, 60.0
+    )
+    other = policies / "valid.onnx"
+    r = swap(probe, other)
+    assert r.success, r.message
+    assert r.content_hash == sha256(other)
+    step_at_swap = watch.last.step
+    assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(other)), 10.0)
+    r = swap(probe, SHIPPED)
+    assert r.success and r.content_hash == sha256(SHIPPED), r.message
+    assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(SHIPPED)), 10.0)
+    hashes = [a.content_hash for a in watch.active]
+    assert hashes[-2:] == [sha256(other), sha256(SHIPPED)], hashes
+    # Lockstep takes one step per command: the steps go on to the end of the episode.
+    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), watch.last
+    assert watch.last.step > step_at_swap
+    assert not any(s.held_by_watchdog for s in watch.statuses)
+    probe.spin_until(
+        lambda: (
+            (c := watch.status("panda_sim: commands")) is not None
+            and int(value(c, "received")) >= watch.last.step
+        ),
+        5.0,
+    )
+    c = watch.status("panda_sim: commands")
+    assert int(value(c, "rejected")) == 0, c
+    assert int(value(c, "received")) >= watch.last.step, c
+    assert all(len(cmd) == 9 and all(map(math.isfinite, cmd)) for cmd in watch.commands)
+    p = watch.status("ppo_policy: policy")
+    assert p is not None and value(p, "swaps") == "2", p
+    assert policy.alive() and sim.alive()
+
+
+def test_bad_files_are_refused_each_with_its_own_message_while_control_continues(
+    probe: Probe, rust_node: RustNodeLauncher, policies: Path
+) -> None:
+    watch = Watch(probe)
+    policy, _sim = start_graph(rust_node, "realtime")
+    assert watch.more_commands(10), f"no commands: {policy.describe()}"
+    messages = {}
+    for name, words in BAD_FILES.items():
+        r = swap(probe, policies / name)
+        messages[name] = r.message
+        assert not r.success, f"{name} was accepted: {r.message}"
+        assert r.content_hash == ""
+        assert words in r.message, f"{name}: {r.message}"
+        assert name in r.message and "the running policy continues" in r.message
+        assert watch.more_commands(3), f"commands stopped after {name}"
+    assert len(set(messages.values())) == len(messages)
+    # Still the shipped policy, and every command finite and complete.
+    assert watch.active_is(content_hash=sha256(SHIPPED), controller="policy"), (
+        watch.active
+    )
+    assert all(len(c) == 9 and all(map(math.isfinite, c)) for c in watch.commands)
+    # The arm moved under the policy's commands.
+    moved = max(abs(a - b) for a, b in zip(watch.commands[0], watch.commands[-1]))
+    assert moved > 1e-3, moved
+    # The simulator never went without commands for its watchdog timeout.
+    assert watch.statuses and not any(s.held_by_watchdog for s in watch.statuses)
+    assert policy.alive()
+
+
+def test_parameters_swap_the_policy_and_switch_the_controller(
+    probe: Probe, rust_node: RustNodeLauncher, policies: Path
+) -> None:
+    watch = Watch(probe)
+    policy, _sim = start_graph(rust_node, "realtime")
+    assert watch.more_commands(10), policy.describe()
+    other = policies / "valid.onnx"
+    r = set_param(probe, "policy_path", str(other))
+    assert r.successful, r.reason
+    assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(other)), 10.0)
+    r = set_param(probe, "policy_path", str(policies / "truncated.onnx"))
+    assert not r.successful
+    assert "not a readable ONNX model" in r.reason and "truncated.onnx" in r.reason, (
+        r.reason
+    )
+    assert watch.active_is(content_hash=sha256(other))
+
+    for controller in ["ik", "policy", "ik-closed-loop", "policy"]:
+        r = set_param(probe, "controller", controller)
+        assert r.successful, r.reason
+        assert probe.spin_until(
+            lambda c=controller: watch.active_is(controller=c), 10.0
+        ), (
+            controller,
+            watch.active[-1:],
+        )
+        assert watch.more_commands(5), (
+            f"commands stopped after switching to {controller}"
+        )
+    r = set_param(probe, "controller", "ik-fault-aware-oracle")
+    assert not r.successful and "ik-fault-aware" in r.reason
+    assert all(len(c) == 9 and all(map(math.isfinite, c)) for c in watch.commands)
+    # Swaps and switches left no gap the simulator's watchdog saw.
+    assert watch.statuses and not any(s.held_by_watchdog for s in watch.statuses)
+    assert policy.alive()
+
+
+def test_nan_in_joint_states_makes_the_node_hold(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    """No simulator: the test is the arm, publishing the step's status and joint state."""
+    watch = Watch(probe)
+    policy = rust_node(POLICY, NODE)
+    node = probe.node
+    status_pub = node.create_publisher(EpisodeStatus, "/panda_sim/episode_status", 10)
+    joints_pub = node.create_publisher(JointState, "/joint_states", 10)
+    assert probe.spin_until(
+        lambda: (
+            status_pub.get_subscription_count() > 0
+            and joints_pub.get_subscription_count() > 0
+        ),
+        15.0,
+    )
+    start = [0.0, -0.569, 0.0, -2.81, 0.0, 3.037, 0.741, 0.04, 0.04]
+
+    def publish(k: int, position: list[float]) -> None:
+        st = EpisodeStatus()
+        st.header.stamp.sec = k
+        st.episode = 0
+        st.step = k
+        st.time_s = k / 60.0
+        status_pub.publish(st)
+        js = JointState()
+        js.header.stamp.sec = k
+        js.name = JOINTS
+        js.position = position
+        js.velocity = [0.0] * 9
+        js.effort = [0.0] * 9
+        joints_pub.publish(js)
+
+    for k in range(1, 4):
+        publish(k, start)
+        assert watch.more_commands(1), f"no command for step {k}: {policy.describe()}"
+    last_good = watch.commands[-1]
+    bad = list(start)
+    bad[2] = float("nan")
+    publish(4, bad)
+    assert watch.more_commands(1), "no hold command"
+    assert watch.commands[-1] == last_good, (watch.commands[-1], last_good)
+    assert probe.spin_until(lambda: watch.active_is(controller="hold"), 5.0), (
+        watch.active
+    )
+    assert probe.spin_until(
+        lambda: (
+            (c := watch.status("ppo_policy: controller")) is not None
+            and c.level == DiagnosticStatus.WARN
+            and "holding the arm" in c.message
+        ),
+        5.0,
+    ), watch.status("ppo_policy: controller")
+    c = watch.status("ppo_policy: controller")
+    assert "position[2]" in c.message and "not finite" in c.message, c.message
+    assert value(c, "holds") == "1"
+    # A finite state again: the policy runs again.
+    publish(5, start)
+    assert watch.more_commands(1)
+    assert probe.spin_until(lambda: watch.active_is(controller="policy"), 5.0), (
+        watch.active
+    )
+    assert policy.alive()
+
+
+def test_a_bad_policy_at_start_is_refused_with_the_reason(
+    rust_node: RustNodeLauncher, policies: Path
+) -> None:
+    proc = rust_node(
+        POLICY,
+        NODE,
+        args=["--ros-args", "-p", f"policy_path:={policies / 'joint_order.onnx'}"],
+        wait=False,
+    )
+    assert proc.popen.wait(timeout=60) == 2
+    err = proc.stderr()
+    assert "joint order differs" in err and "joint_order.onnx" in err, err
