@@ -4,6 +4,7 @@
 //! Exit status: 0 success (drawer opened), 1 drawer not opened, 2 error,
 //! 130 interrupted (Ctrl-C during `launch` / `demo`).
 
+mod graph_eval;
 mod report;
 
 use std::path::{Path, PathBuf};
@@ -89,6 +90,19 @@ enum Command {
         /// Write the table as Markdown here.
         #[arg(long)]
         md: Option<PathBuf>,
+        /// Run over the ROS 2 graph instead (panda_sim in lockstep and the
+        /// controller node as separate processes, every episode on the same
+        /// nodes); success and completion time only.
+        #[arg(long)]
+        graph: bool,
+        /// With --graph: also run in-process and fail unless every episode
+        /// has the same outcome and completion time.
+        #[arg(long, requires = "graph")]
+        compare: bool,
+        /// With --graph: where the node binaries are (default: FTC_BIN_DIR,
+        /// else beside `ftc`).
+        #[arg(long)]
+        bin_dir: Option<PathBuf>,
     },
     /// All controllers side by side over the fault matrix (every arm joint
     /// × fault models × the paper's schedules), each cell compared with the
@@ -162,6 +176,11 @@ enum Command {
         /// removed after a clean run).
         #[arg(long)]
         log_dir: Option<PathBuf>,
+        /// Record the run into this rosbag2 bag directory (MCAP; must not
+        /// exist): /joint_states, the commands, /diagnostics, the episode
+        /// status, the drawer state and the active policy.
+        #[arg(long)]
+        record: Option<PathBuf>,
     },
     /// The paper's finding over the ROS 2 graph, in four acts (each a
     /// lockstep `launch` on its own domain): the paper's IK opens the
@@ -341,6 +360,52 @@ fn run() -> Result<ExitCode> {
             json,
             csv,
             md,
+            graph: true,
+            compare,
+            bin_dir,
+        } => {
+            if fault_joint.is_some() || fault_model.is_some() || csv.is_some() {
+                bail!("--graph runs the scenarios as the simulator loads them: no --fault-joint, --fault-model or --csv (use scenario files)");
+            }
+            if cli.task.is_some() {
+                bail!("--task is not supported with --graph: the nodes run the shipped task");
+            }
+            let names: Vec<String> = if scenarios == "paper" {
+                ftc_core::fault::PAPER_SCENARIOS
+                    .iter()
+                    .map(|s| (*s).to_owned())
+                    .collect()
+            } else {
+                scenarios
+                    .split(',')
+                    .map(|s| scenario_for_nodes(&cfg, s.trim()))
+                    .collect::<Result<_>>()?
+            };
+            graph_eval::graph_eval(
+                &cfg,
+                graph_eval::GraphEvalArgs {
+                    controller,
+                    scenarios: names,
+                    episodes,
+                    seed,
+                    bin_dir: node_bin_dir(bin_dir)?,
+                    json,
+                    md,
+                    compare,
+                },
+            )?;
+        }
+        Command::Eval {
+            controller,
+            scenarios,
+            fault_joint,
+            fault_model,
+            episodes,
+            seed,
+            json,
+            csv,
+            md,
+            ..
         } => report::eval_command(
             &cfg,
             report::EvalArgs {
@@ -410,6 +475,7 @@ fn run() -> Result<ExitCode> {
             domain_id,
             bin_dir,
             log_dir,
+            record,
         } => {
             if cli.task.is_some() {
                 bail!("--task is not supported by launch: the nodes run the shipped task");
@@ -424,8 +490,12 @@ fn run() -> Result<ExitCode> {
             opts.domain = domain_id.map_or(DomainChoice::FromEnv, DomainChoice::Fixed);
             opts.episode_steps = cfg.timing.episode_steps;
             opts.log_dir = log_dir;
+            opts.record.clone_from(&record);
             let shutdown = ShutdownFlag::install()?;
             let report = launch::launch(&opts, &shutdown)?;
+            if let Some(bag) = &record {
+                println!("recorded into {} (rosbag2, MCAP)", bag.display());
+            }
             println!(
                 "{controller} / {scenario} / seed {seed}: {}\n   {}",
                 describe_graph(&report),

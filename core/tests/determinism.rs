@@ -49,3 +49,34 @@ fn different_seeds_start_differently() {
     env.observe(&mut o2);
     assert_ne!(o1, o2);
 }
+
+/// `reset_fresh` after an episode that grasped and opened the drawer (so
+/// with contacts, which an in-place reset does not fully forget) gives the
+/// episode a new environment gives: what the simulator node relies on to
+/// reproduce `ftc eval` episode after episode.
+#[test]
+fn fresh_reset_after_a_contact_episode_is_a_new_environment() {
+    use ftc_core::controller::{run_episode, IkBaseline, IkBaselineConfig, IkMode};
+    use std::sync::Arc;
+    let cfg = Arc::new(ftc_core::config::TaskConfig::shipped().unwrap());
+    let ik = || {
+        IkBaseline::new(
+            IkMode::ClosedLoop,
+            IkBaselineConfig::shipped().unwrap(),
+            Arc::clone(&cfg),
+        )
+        .unwrap()
+    };
+    let mut used = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
+    used.reset(5);
+    let first = run_episode(&mut used, &mut ik(), false);
+    assert!(first.success, "the warm-up episode must touch the handle");
+    used.reset_fresh(9).unwrap();
+    let again = run_episode(&mut used, &mut ik(), false);
+    let mut fresh = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
+    fresh.reset(9);
+    let want = run_episode(&mut fresh, &mut ik(), false);
+    assert_eq!(again.success, want.success);
+    assert_eq!(again.completion_time_s, want.completion_time_s);
+    assert_eq!(again.peak_ee_speed_mps, want.peak_ee_speed_mps);
+}

@@ -37,6 +37,8 @@ pub const SIM_BINARY: &str = "panda_sim";
 pub const IK_BINARY: &str = "ik_baseline";
 /// File name of the policy node's binary.
 pub const POLICY_BINARY: &str = "ppo_policy";
+/// File name of the recorder node's binary (crate ftc-record).
+pub const RECORDER_BINARY: &str = "ftc_recorder";
 /// Name of the launcher's own node.
 pub const LAUNCH_NODE: &str = "ftc_launch";
 /// Environment variable that overrides where node binaries are looked up.
@@ -47,6 +49,8 @@ pub const BUILD_HINT: &str = "build them with `cargo build --release --bins`";
 pub const EXIT_INTERRUPTED: i32 = 130;
 /// Exit status of a launch that failed (a child died, no status came, ...).
 pub const EXIT_ERROR: i32 = 2;
+/// Wait between the end of an episode and the reset into the next one.
+const SETTLE_BEFORE_RESET: Duration = Duration::from_millis(20);
 /// Domains probed when none is given (the test harness uses 10 and up; the
 /// launcher starts higher to keep out of its way).
 const AUTO_DOMAINS: std::ops::RangeInclusive<u16> = 40..=env::DOMAIN_ID_MAX;
@@ -125,6 +129,27 @@ impl ControllerChoice {
     }
 }
 
+/// One more episode of a launch: started with `reset_episode` once the
+/// previous one has ended, on the same running nodes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EpisodeSpec {
+    /// Scenario: a built-in name or a scenario file.
+    pub scenario: String,
+    /// Reset seed.
+    pub seed: u64,
+}
+
+/// How one episode of a launch ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeResult {
+    /// Its scenario and seed.
+    pub spec: EpisodeSpec,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Its last status seen.
+    pub last_status: Option<EpisodeStatus>,
+}
+
 /// What to launch and how to follow it.
 #[derive(Clone, Debug)]
 pub struct LaunchOptions {
@@ -155,6 +180,14 @@ pub struct LaunchOptions {
     pub log_dir: Option<PathBuf>,
     /// Whether to draw the live status line (only ever on a terminal).
     pub live_status: bool,
+    /// Episodes to run after the first (`scenario`, `seed`), one after the
+    /// other on the same nodes, each started by `reset_episode` (the
+    /// simulator builds a fresh scene, so each is the in-process episode of
+    /// its scenario and seed).
+    pub next_episodes: Vec<EpisodeSpec>,
+    /// Record the run into this rosbag2 bag directory (the `ftc_recorder`
+    /// node, started first); `None`: no recording.
+    pub record: Option<PathBuf>,
 }
 
 impl LaunchOptions {
@@ -174,6 +207,8 @@ impl LaunchOptions {
             stop_grace: Duration::from_secs(5),
             log_dir: None,
             live_status: true,
+            next_episodes: Vec::new(),
+            record: None,
         }
     }
 }
@@ -223,8 +258,11 @@ pub struct ChildReport {
 /// What a launch did.
 #[derive(Clone, Debug)]
 pub struct LaunchReport {
-    /// How the episode ended.
+    /// How the (last) episode ended.
     pub outcome: Outcome,
+    /// Every episode that ended, in order: the first, then
+    /// [`LaunchOptions::next_episodes`].
+    pub episodes: Vec<EpisodeResult>,
     /// The DDS domain the graph ran on.
     pub domain_id: u16,
     /// The last episode status received.
@@ -320,6 +358,16 @@ pub enum LaunchError {
         waited_s: f64,
         /// The children's logs.
         log_dir: PathBuf,
+    },
+    /// The simulator refused (or did not answer) the reset into the next episode.
+    #[error("could not start the next episode (scenario {scenario:?}, seed {seed}): {reason}")]
+    Reset {
+        /// The next episode's scenario.
+        scenario: String,
+        /// Its seed.
+        seed: u64,
+        /// Why.
+        reason: String,
     },
     /// The launcher's own ROS node failed.
     #[error(transparent)]
@@ -429,8 +477,28 @@ pub fn plan_children(opts: &LaunchOptions) -> Result<Vec<ChildSpec>, LaunchError
         crate::panda_sim::SCENARIO,
         &quote_param(&opts.scenario),
     ));
-    sim.extend(param(crate::panda_sim::SEED, &opts.seed.to_string()));
-    Ok(vec![
+    // A ROS integer parameter is an int64: the uint64 seed goes as the
+    // int64 of the same bits (the simulator reads it back so).
+    sim.extend(param(
+        crate::panda_sim::SEED,
+        &(opts.seed as i64).to_string(),
+    ));
+    let mut children = Vec::new();
+    if let Some(bag) = &opts.record {
+        // First, so that it hears the graph from its first message.
+        let path = std::path::absolute(bag).map_err(|e| LaunchError::Io {
+            path: bag.clone(),
+            reason: e.to_string(),
+        })?;
+        let mut args = vec!["--ros-args".to_owned()];
+        args.extend(param("output", &quote_param(&path.display().to_string())));
+        children.push(ChildSpec {
+            name: RECORDER_BINARY,
+            program: opts.bin_dir.join(RECORDER_BINARY),
+            args,
+        });
+    }
+    children.extend([
         ChildSpec {
             name: controller_bin,
             program: opts.bin_dir.join(controller_bin),
@@ -441,7 +509,8 @@ pub fn plan_children(opts: &LaunchOptions) -> Result<Vec<ChildSpec>, LaunchError
             program: opts.bin_dir.join(SIM_BINARY),
             args: sim,
         },
-    ])
+    ]);
+    Ok(children)
 }
 
 /// A string parameter value as `-p` reads it: quoted when it would
@@ -857,6 +926,22 @@ impl LiveLine {
 /// start (`ftc launch: started panda_sim (pid N) ...`).
 pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchReport, LaunchError> {
     check_binaries(&opts.bin_dir, &opts.controller)?;
+    if let Some(bag) = &opts.record {
+        let path = opts.bin_dir.join(RECORDER_BINARY);
+        if !path.is_file() {
+            return Err(LaunchError::MissingBinary {
+                path,
+                hint: BUILD_HINT,
+            });
+        }
+        if bag.exists() {
+            return Err(LaunchError::BadOption {
+                option: "--record",
+                value: bag.display().to_string(),
+                reason: "exists already; a bag is never overwritten".into(),
+            });
+        }
+    }
     let specs = plan_children(opts)?;
     let lease = choose_domain(opts.domain)?;
     let domain_id = lease.domain_id;
@@ -910,6 +995,13 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
     }
 
     let mut watch = EpisodeWatch::new(opts.episode_steps);
+    let mut spec = EpisodeSpec {
+        scenario: opts.scenario.clone(),
+        seed: opts.seed,
+    };
+    let mut results: Vec<EpisodeResult> = Vec::with_capacity(1 + opts.next_episodes.len());
+    // Steps of the episodes ended before the one followed now.
+    let mut steps_before = 0_u32;
     let mut live = LiveLine::new(opts.live_status);
     let started = Instant::now();
     let mut first_status: Option<Instant> = None;
@@ -952,7 +1044,31 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
                     episode_start.get_or_insert_with(|| (Instant::now(), step));
                 }
                 if let Some(outcome) = outcome {
-                    break Ok(outcome);
+                    let last = watch.last().cloned();
+                    let ended = watch.episode().unwrap_or(0);
+                    steps_before += last.as_ref().map_or(0, |s| s.step);
+                    results.push(EpisodeResult {
+                        spec: spec.clone(),
+                        outcome,
+                        last_status: last,
+                    });
+                    let Some(next) = opts.next_episodes.get(results.len() - 1) else {
+                        break Ok(outcome);
+                    };
+                    // The controller's answer to the last state is on its
+                    // way; let it land (the simulator ignores it: the
+                    // episode is over) before the next episode starts.
+                    std::thread::sleep(SETTLE_BEFORE_RESET);
+                    if let Err(reason) = reset_episode(&node, &reset, next.seed, &next.scenario) {
+                        break Err(LaunchError::Reset {
+                            scenario: next.scenario.clone(),
+                            seed: next.seed,
+                            reason,
+                        });
+                    }
+                    spec = next.clone();
+                    watch = EpisodeWatch::from_episode(opts.episode_steps, ended + 1);
+                    last_progress = Instant::now();
                 }
             }
             Some(Some(Err(e))) => log::warn!("bad episode status: {e}"),
@@ -970,7 +1086,7 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
         if reset_pending && commanded {
             if let Some(current) = latest_episode {
                 reset_pending = false;
-                match reset_episode(&node, &reset, opts.seed) {
+                match reset_episode(&node, &reset, opts.seed, "") {
                     Ok(()) => {
                         watch = EpisodeWatch::from_episode(opts.episode_steps, current + 1);
                         episode_start = None;
@@ -995,8 +1111,22 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
             });
         }
     };
-    let (episode_wall, timed_steps) = match (episode_start, watch.last()) {
-        (Some((t, first)), Some(last)) => (t.elapsed(), last.step.saturating_sub(first)),
+    // Steps of all episodes followed: those ended, plus the current one if
+    // it was cut short (an error, Ctrl-C).
+    let current_ended = results.len() == 1 + opts.next_episodes.len()
+        || watch.last().is_none_or(|l| {
+            results
+                .last()
+                .is_some_and(|r| r.last_status.as_ref() == Some(l))
+        });
+    let total_steps = steps_before
+        + if current_ended {
+            0
+        } else {
+            watch.last().map_or(0, |l| l.step)
+        };
+    let (episode_wall, timed_steps) = match episode_start {
+        Some((t, first)) if total_steps > 0 => (t.elapsed(), total_steps.saturating_sub(first)),
         _ => (Duration::ZERO, 0),
     };
     if let Some(s) = watch.last() {
@@ -1014,6 +1144,7 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
     }
     Ok(LaunchReport {
         outcome,
+        episodes: results,
         domain_id,
         last_status: watch.last().cloned(),
         statuses_received: received,
@@ -1024,17 +1155,19 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
     })
 }
 
-/// Asks the simulator for a new episode with `seed` (same scenario).
+/// Asks the simulator for a new episode with `seed` in `scenario` (empty:
+/// the same scenario).
 fn reset_episode(
     node: &RosNode,
     client: &ros2_client::Client<ResetEpisodeRequest, ResetEpisodeResponse>,
     seed: u64,
+    scenario: &str,
 ) -> Result<(), String> {
     let call = async {
         client.wait_for_service(node.node()).await;
         let req = ResetEpisodeRequest {
             seed,
-            scenario: String::new(),
+            scenario: scenario.to_owned(),
         };
         match client.async_call_service(req).await {
             Ok(r) if r.success => Ok(()),

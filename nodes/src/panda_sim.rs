@@ -31,7 +31,7 @@ pub fn parameters() -> ParamTable {
                 _ => Ok(()),
             })
             .describe("scenario to load: a built-in name or the path of a scenario YAML file"),
-        ParamSpec::integer(SEED, 0).int_range(0, i64::MAX).describe("seed of the first episode (>= 0)"),
+        ParamSpec::integer(SEED, 0).describe("seed of the first episode: a uint64 as the int64 of the same bits (ROS integers are signed; -1 is 18446744073709551615), as the episode status reports it"),
         ParamSpec::double(WATCHDOG_TIMEOUT_S, 0.1)
             .range(0.001, 60.0)
             .describe("hold the arm at its last targets when no command came for this long, in s (wall clock)"),
@@ -64,6 +64,7 @@ mod tests {
         assert!(t
             .check(WATCHDOG_TIMEOUT_S, &ParameterValue::Double(0.0), None)
             .is_err());
-        assert!(t.check(SEED, &ParameterValue::Integer(-1), None).is_err());
+        assert!(t.check(SEED, &ParameterValue::Integer(-1), None).is_ok());
+        assert!(t.check(SEED, &ParameterValue::Double(1.0), None).is_err());
     }
 }

@@ -291,7 +291,12 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
     cmd = Commander(probe)
     assert cmd.stream_until(
         target, lambda: joints.last.position[0] - q0[0] > 0.2, 15.0
-    ), (q0[0], joints.last.position[0])
+    ), (
+        q0[0],
+        joints.last.position[0],
+        diag_status(diags.last, "panda_sim: commands"),
+        statuses.last,
+    )
     cmd.stream(target, 0.3)  # joint 3 had time to move, were it not locked
     q = joints.last.position
     assert abs(q[2] - q0[2]) < 0.01, (q0[2], q[2])

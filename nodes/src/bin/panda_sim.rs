@@ -188,9 +188,13 @@ fn main() -> anyhow::Result<()> {
                     sim.on_undecodable_command(&e, now);
                 }
             }
-            if sim.mode() == SteppingMode::Lockstep {
+            if sim.mode() == SteppingMode::Lockstep && !sim.is_over() {
                 // One step per command; a rejected one steps with the
                 // previous targets, so the controller's loop goes on.
+                // Once the episode is over the loop rests (no step, no new
+                // state) until a reset: so no command answering the old
+                // episode is left in flight to become the first step of
+                // the next one.
                 sim.step_lockstep();
                 steps += 1;
                 out.state(&mut sim);
@@ -343,7 +347,8 @@ fn settings(params: &Params) -> anyhow::Result<SimSettings> {
     let mode = params.string(param::STEPPING_MODE).unwrap_or_default();
     Ok(SimSettings {
         scenario: params.string(param::SCENARIO).unwrap_or_default(),
-        seed: params.i64(param::SEED).unwrap_or(0).max(0) as u64,
+        // The uint64 seed travels as the int64 of the same bits.
+        seed: params.i64(param::SEED).unwrap_or(0) as u64,
         mode: SteppingMode::parse(&mode)
             .with_context(|| format!("stepping_mode {mode:?} is not realtime or lockstep"))?,
         watchdog_timeout: Duration::from_secs_f64(
@@ -389,7 +394,7 @@ fn apply_parameter(
         }
         (param::SEED, ParameterValue::Integer(seed)) => {
             // A new seed starts a new episode with it, as reset_episode does.
-            sim.reset((*seed).max(0) as u64);
+            sim.reset(*seed as u64);
             true
         }
         (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {

@@ -1,0 +1,71 @@
+"""``ftc eval --graph``: the evaluation over the real ROS 2 graph agrees with the in-process one.
+
+``ftc eval --graph --compare`` starts ``panda_sim`` (lockstep) and the controller node as separate
+processes on the test's own domain, runs every episode on those nodes one after the other (each
+started with ``reset_episode``, which rebuilds the scene), then runs the same scenarios and seeds
+in-process and exits non-zero unless every episode has the same outcome and completion time.
+The JSON it writes holds the per-episode outcomes over the graph; the test checks them too.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pytest
+from ros_harness import REPO, RustBinaries, Target
+
+FTC = Target("ftc-cli", "ftc")
+# The binaries `ftc eval --graph` starts, found beside `ftc`.
+NODES = [Target("ftc-nodes", "panda_sim"), Target("ftc-nodes", "ik_baseline")]
+NODES.append(Target("ftc-nodes", "ppo_policy"))
+
+
+@pytest.mark.parametrize(
+    ("controller", "scenarios"),
+    [
+        ("ik-fault-aware", "no_fault,permanent,intermittent"),
+        ("policies/default.onnx", "paper"),
+    ],
+)
+def test_graph_episodes_are_the_in_process_ones(
+    rust_binaries: RustBinaries,
+    domain_id: int,
+    tmp_path: Path,
+    controller: str,
+    scenarios: str,
+) -> None:
+    for t in NODES:
+        rust_binaries.path(t)
+    ftc = rust_binaries.path(FTC)
+    out = tmp_path / "graph.json"
+    episodes = 3
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_DISTRO="jazzy")
+    proc = subprocess.run(
+        [str(ftc), "eval", "--graph", "--compare", "--controller", controller]
+        + ["--scenarios", scenarios, "--episodes", str(episodes), "--seed", "3"]
+        + ["--json", str(out)],
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "agreement:" in proc.stdout, proc.stdout
+    doc = json.loads(out.read_text())
+    assert doc["via"] == "ros2-graph-lockstep"
+    rows = doc["scenarios"]
+    want = 5 if scenarios == "paper" else len(scenarios.split(","))
+    assert len(rows) == want
+    for row in rows:
+        assert row["episodes"] == episodes == len(row["outcomes"])
+        assert row["successes"] == sum(o["success"] for o in row["outcomes"])
+        seeds = [o["seed"] for o in row["outcomes"]]
+        assert len(set(seeds)) == episodes  # derive_seed(3, i), distinct
+    if controller.endswith(".onnx"):
+        # The shipped policy opens the drawer in every paper scenario.
+        assert all(r["successes"] == episodes for r in rows), rows
