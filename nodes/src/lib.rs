@@ -35,6 +35,7 @@
 #![warn(missing_docs)]
 
 pub mod clock;
+pub mod composed;
 pub mod control;
 pub mod diagnostics;
 pub mod env;
@@ -54,6 +55,7 @@ pub use clock::{ClockPublisher, SimClock};
 pub use diagnostics::{DiagnosticsBuilder, Level};
 pub use env::RosArgs;
 pub use error::RosError;
+pub use node::{bound_message, bound_text, send_response, BoundedResponse, MAX_RESPONSE_MESSAGE};
 pub use node::{
     message_type, node_name, resolve_name, serve_pending, service_type, RosNode, RosPublisher,
 };

@@ -2,12 +2,18 @@
 //! domain from `ROS_DOMAIN_ID`, ROS's QoS defaults, names resolved like rcl
 //! does, the background spinner on its own thread, and a clean shutdown.
 
-use std::thread::JoinHandle;
+use std::{fmt::Write as _, thread::JoinHandle};
 
-use ftc_msgs::{RosMessage, RosService};
+use ftc_msgs::{
+    ftc_interfaces::{
+        InjectFaultResponse, LoadScenarioResponse, ResetEpisodeResponse, SwapPolicyResponse,
+    },
+    std_srvs::{SetBoolResponse, TriggerResponse},
+    RosMessage, RosService,
+};
 use ros2_client::{
     Client, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, Server, ServiceTypeName, Subscription, WriteError,
+    QosProfile, RmwRequestId, Server, ServiceTypeName, Subscription, WriteError,
 };
 
 use crate::{env, qos, shared::Shared, shared::SharedBuffer, RosArgs, RosError};
@@ -57,6 +63,31 @@ impl RosNode {
             spinner: None,
             node,
             context,
+        })
+    }
+
+    /// A second node `namespace/name` in the same process and DDS
+    /// participant as `self` (as ROS 2 composition puts several nodes in
+    /// one process): it shows in the graph on its own, with its own
+    /// parameters once its spinner runs.
+    pub fn sibling(
+        &self,
+        namespace: &str,
+        name: &str,
+        options: NodeOptions,
+    ) -> Result<Self, RosError> {
+        let node_name = node_name(namespace, name)?;
+        let node = self
+            .context
+            .new_node(node_name, options)
+            .map_err(|e| RosError::Create {
+                what: format!("node {namespace}/{name}"),
+                reason: e.to_string(),
+            })?;
+        Ok(Self {
+            spinner: None,
+            node,
+            context: self.context.clone(),
         })
     }
 
@@ -402,23 +433,124 @@ impl<M: RosMessage> RosPublisher<M> {
     }
 }
 
+/// Longest text field of a service response, in bytes. A bad request can
+/// make an answer long (an error quotes the bad value: a 5,000-character
+/// joint name, a long path). RustDDS 0.15 sends a sample as DATA_FRAG
+/// submessages (256-byte fragments) once it exceeds the datagram budget of
+/// the reader (1452 bytes for a peer that advertises a 1500-MTU interface,
+/// loopback included, less the heartbeat and DATA overheads: about 1.2-1.3
+/// kB of reply). Such a reply never reaches an rclpy (Fast DDS) client, and
+/// the replies after it to that client are lost too (found by
+/// tests/ros/test_malformed_inputs.py). So every response
+/// sent through [`serve_pending`] / [`send_response`] has its text cut to
+/// this length first, leaving room for the reply's header and other fields.
+pub const MAX_RESPONSE_MESSAGE: usize = 800;
+
+/// Cuts `message` to [`MAX_RESPONSE_MESSAGE`] bytes (on a character
+/// boundary), ending it with `…` and how long it was; a shorter one is left
+/// as it is.
+pub fn bound_message(message: &mut String) {
+    bound_text(message, MAX_RESPONSE_MESSAGE);
+}
+
+/// Cuts `text` to at most `max` bytes (on a character boundary), ending it
+/// with `… (cut, N bytes in all)` when there is room for that, else with `…`.
+pub fn bound_text(text: &mut String, max: usize) {
+    if text.len() <= max {
+        return;
+    }
+    let total = text.len();
+    let mut suffix = String::with_capacity(40);
+    let _ = write!(suffix, "… (cut, {total} bytes in all)");
+    if suffix.len() * 2 > max {
+        suffix.clear();
+        suffix.push('…');
+    }
+    let mut cut = max.saturating_sub(suffix.len());
+    while !text.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    text.truncate(cut);
+    if text.len() + suffix.len() <= max {
+        text.push_str(&suffix);
+    }
+}
+
+/// A service response whose text fields can be cut so that the serialized
+/// reply stays below the size RustDDS fragments (see
+/// [`MAX_RESPONSE_MESSAGE`]). [`serve_pending`] and [`send_response`] call
+/// [`bound`](Self::bound) on every response they send.
+pub trait BoundedResponse {
+    /// Cuts the response's text fields (together at most
+    /// [`MAX_RESPONSE_MESSAGE`] bytes).
+    fn bound(&mut self);
+}
+
+macro_rules! bounded_by_message {
+    ($($t:ty),* $(,)?) => {$(
+        impl BoundedResponse for $t {
+            fn bound(&mut self) {
+                bound_message(&mut self.message);
+            }
+        }
+    )*};
+}
+
+bounded_by_message!(
+    TriggerResponse,
+    SetBoolResponse,
+    InjectFaultResponse,
+    LoadScenarioResponse,
+    ResetEpisodeResponse,
+);
+
+/// Room kept for `content_hash` (`"sha256:"` and 64 hex digits).
+const CONTENT_HASH_ROOM: usize = 80;
+
+impl BoundedResponse for SwapPolicyResponse {
+    fn bound(&mut self) {
+        bound_text(&mut self.content_hash, CONTENT_HASH_ROOM);
+        bound_text(
+            &mut self.message,
+            MAX_RESPONSE_MESSAGE - self.content_hash.len().max(CONTENT_HASH_ROOM),
+        );
+    }
+}
+
+/// Sends `response` to request `id`, its text cut first (see
+/// [`BoundedResponse`]). Use it instead of `Server::send_response` so that a
+/// long answer cannot cut a client off.
+pub fn send_response<Req, Resp>(
+    server: &Server<Req, Resp>,
+    id: RmwRequestId,
+    mut response: Resp,
+) -> ros2_client::WriteResult<(), ()>
+where
+    Req: ros2_client::Message + 'static,
+    Resp: ros2_client::Message + BoundedResponse + 'static,
+{
+    response.bound();
+    server.send_response(id, response)
+}
+
 /// Answers every request waiting at `server` with `handler`, without
 /// blocking; returns how many were answered. For a node's synchronous loop,
-/// called once per cycle. Receive and send errors are logged and skipped.
+/// called once per cycle. Every response is bounded ([`BoundedResponse`])
+/// before it is sent. Receive and send errors are logged and skipped.
 pub fn serve_pending<Req, Resp>(
     server: &Server<Req, Resp>,
     mut handler: impl FnMut(Req) -> Resp,
 ) -> usize
 where
     Req: ros2_client::Message + 'static,
-    Resp: ros2_client::Message + 'static,
+    Resp: ros2_client::Message + BoundedResponse + 'static,
 {
     let mut answered = 0;
     loop {
         match server.receive_request() {
             Ok(Some((id, req))) => {
                 let resp = handler(req);
-                match server.send_response(id, resp) {
+                match send_response(server, id, resp) {
                     Ok(()) => answered += 1,
                     Err(e) => log::warn!("could not send a service response: {e}"),
                 }
@@ -475,6 +607,63 @@ mod tests {
             let err = node_name(ns, n).unwrap_err().to_string();
             assert!(err.contains(n) || err.contains(ns), "{err}");
         }
+    }
+
+    #[test]
+    fn long_response_text_is_cut_on_a_character_boundary_with_an_ellipsis() {
+        let mut short = "a short answer".to_owned();
+        bound_message(&mut short);
+        assert_eq!(short, "a short answer");
+
+        let mut resp = InjectFaultResponse {
+            success: false,
+            message: format!("unknown joint \"{}\"", "é".repeat(3000)),
+        };
+        resp.bound();
+        assert!(
+            resp.message.len() <= MAX_RESPONSE_MESSAGE,
+            "{}",
+            resp.message.len()
+        );
+        assert!(
+            resp.message.starts_with("unknown joint \"éé"),
+            "{}",
+            resp.message
+        );
+        assert!(
+            resp.message.ends_with("… (cut, 6016 bytes in all)"),
+            "{}",
+            resp.message
+        );
+
+        let mut tiny = "abcdefghij".to_owned();
+        bound_text(&mut tiny, 6);
+        assert_eq!(tiny, "abc…");
+
+        let mut swap = SwapPolicyResponse {
+            success: false,
+            message: "x".repeat(5000),
+            content_hash: "y".repeat(5000),
+        };
+        swap.bound();
+        assert!(swap.message.len() + swap.content_hash.len() <= MAX_RESPONSE_MESSAGE);
+        assert!(swap.content_hash.len() <= CONTENT_HASH_ROOM);
+        assert!(swap.message.ends_with("… (cut, 5000 bytes in all)"));
+        assert!(swap.content_hash.ends_with("… (cut, 5000 bytes in all)"));
+    }
+
+    /// What reaches the wire: the CDR of a bounded response (with the
+    /// 24-byte request header of the enhanced mapping) stays below the size
+    /// RustDDS fragments on loopback.
+    #[test]
+    fn a_bounded_response_serializes_below_the_fragment_size() {
+        let mut resp = LoadScenarioResponse {
+            success: false,
+            message: "d".repeat(100_000),
+        };
+        resp.bound();
+        let bytes = cdr_encoding::to_vec::<_, byteorder::LittleEndian>(&resp).unwrap();
+        assert!(bytes.len() + 24 < 1024, "{} bytes", bytes.len());
     }
 
     #[test]

@@ -230,6 +230,19 @@ pub enum PolicyError {
         /// The type found.
         found: String,
     },
+    /// A weight stored in the file (an initializer or a `Constant`) is NaN or
+    /// infinite (tract's Tanh would hide a NaN from the probes).
+    #[error("policy {path}: weight {tensor:?} holds {value} at index {index}; a network with NaN or infinite weights is refused (did training diverge?)")]
+    NonFiniteWeight {
+        /// The file.
+        path: PathBuf,
+        /// The initializer's name (or the `Constant` node's output).
+        tensor: String,
+        /// Index of the first non-finite value in it (row-major).
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// A probe observation gave a non-finite or out-of-range action.
     #[error("policy {path}: probe {probe:?} gave action[{index}] = {value} (must be finite and within [-1, 1])")]
     Probe {

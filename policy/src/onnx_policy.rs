@@ -7,9 +7,11 @@
 //! not float32 `[batch or 1, 23]` or whose one output is not float32
 //! `[batch or 1, 9]` (checked on the declared shapes *and* on what tract
 //! infers once the input is pinned: a model with a symbolic batch and the
-//! wrong width would otherwise load and fail only when run, FACTS §7); and a
-//! graph whose action on fixed probe observations is non-finite or outside
-//! [-1, 1].
+//! wrong width would otherwise load and fail only when run, FACTS §7); a
+//! graph with a NaN or infinite weight (initializer or `Constant`, float32 or
+//! float64: tract's Tanh turns NaN into a finite value, so the probes alone
+//! miss it); and a graph whose action on fixed probe observations is
+//! non-finite or outside [-1, 1].
 //!
 //! `act` refuses non-finite observations itself: tract's `Clip` turns NaN
 //! into the lower bound, so a NaN would otherwise come back as a plausible
@@ -166,6 +168,48 @@ fn elem_type_name(t: i32) -> String {
 
 /// Checks a graph input or output: float32, rank 2, batch symbolic or 1,
 /// width `width`.
+/// The first NaN or infinity among the float weights the file stores
+/// (initializers and `Constant` nodes, float32 or float64): the tensor's
+/// name, the index in it and the value.
+fn first_non_finite_weight(graph: &pb::GraphProto) -> Option<(String, usize, f64)> {
+    const FLOAT: i32 = pb::tensor_proto::DataType::Float as i32;
+    const DOUBLE: i32 = pb::tensor_proto::DataType::Double as i32;
+    let first = |t: &pb::TensorProto| -> Option<(usize, f64)> {
+        let values: Box<dyn Iterator<Item = f64>> = match t.data_type {
+            FLOAT if t.raw_data.is_empty() => Box::new(t.float_data.iter().map(|&v| f64::from(v))),
+            FLOAT => Box::new(
+                t.raw_data
+                    .chunks_exact(4)
+                    .map(|b| f64::from(f32::from_le_bytes([b[0], b[1], b[2], b[3]]))),
+            ),
+            DOUBLE if t.raw_data.is_empty() => Box::new(t.double_data.iter().copied()),
+            DOUBLE => Box::new(
+                t.raw_data
+                    .chunks_exact(8)
+                    .map(|b| f64::from_le_bytes(std::array::from_fn(|i| b[i]))),
+            ),
+            _ => return None,
+        };
+        values.enumerate().find(|(_, v)| !v.is_finite())
+    };
+    let constants = graph
+        .node
+        .iter()
+        .filter(|n| n.op_type == "Constant")
+        .flat_map(|n| {
+            n.attribute
+                .iter()
+                .filter_map(move |a| a.t.as_ref().map(|t| (n, t)))
+        })
+        .map(|(n, t)| (n.output.first().unwrap_or(&n.name), t));
+    graph
+        .initializer
+        .iter()
+        .map(|t| (&t.name, t))
+        .chain(constants)
+        .find_map(|(name, t)| first(t).map(|(i, v)| (name.clone(), i, v)))
+}
+
 fn check_declared(
     path: &Path,
     what: &'static str,
@@ -289,6 +333,16 @@ impl OnnxPolicy {
                 reason: format!(
                     "the graph's output {output_name:?} is produced by no node, input or initializer"
                 ),
+            });
+        }
+        // tract's Tanh (like its Clip) turns NaN into a finite value, so a
+        // network with NaN weights gives plausible actions on the probes.
+        if let Some((tensor, index, value)) = first_non_finite_weight(graph) {
+            return Err(PolicyError::NonFiniteWeight {
+                path: path.to_path_buf(),
+                tensor,
+                index,
+                value,
             });
         }
         let dir = path.parent().and_then(Path::to_str);
@@ -467,5 +521,62 @@ impl OnnxPolicy {
     /// The graph output's name (`action` from the trainer).
     pub fn output_name(&self) -> &str {
         &self.output_name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fixtures' task version (policy/tests/fixtures/make_fixtures.py).
+    const FIXTURE_TASK_VERSION: &str = "task-fnv1a64:f1x7ure0f1x7ure0";
+
+    /// `valid.onnx` with `value` written into its last layer's bias
+    /// (`net.2.bias`, raw float32 data) at `index`.
+    fn valid_with_bias(value: f32, index: usize) -> Vec<u8> {
+        let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+        let mut bytes = std::fs::read(fixtures.join("valid.onnx")).unwrap();
+        let proto = tract_onnx::onnx()
+            .proto_model_for_read(&mut bytes.as_slice())
+            .unwrap();
+        let bias = &proto.graph.as_ref().unwrap().initializer;
+        let raw = &bias
+            .iter()
+            .find(|t| t.name == "net.2.bias")
+            .unwrap()
+            .raw_data;
+        assert_eq!(raw.len(), 4 * ACTION_DIM);
+        let at = bytes.windows(raw.len()).position(|w| w == raw).unwrap();
+        bytes[at + 4 * index..at + 4 * index + 4].copy_from_slice(&value.to_le_bytes());
+        bytes
+    }
+
+    /// Found by tests/ros/test_malformed_policies.py: NaN weights before the
+    /// final Tanh gave finite actions on every probe and the file loaded.
+    #[test]
+    fn a_network_with_nan_or_infinite_weights_is_refused() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let dir = std::env::temp_dir().join(format!("ftc-nan-weights-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (value, index) in [(f32::NAN, 0), (f32::NAN, 8), (f32::INFINITY, 3)] {
+            let path = dir.join("nan_weights.onnx");
+            std::fs::write(&path, valid_with_bias(value, index)).unwrap();
+            let e = OnnxPolicy::load(&path, &cfg, FIXTURE_TASK_VERSION).unwrap_err();
+            assert!(
+                matches!(&e, PolicyError::NonFiniteWeight { tensor, index: i, .. }
+                    if tensor == "net.2.bias" && *i == index),
+                "{e}"
+            );
+            let msg = e.to_string();
+            assert!(
+                msg.contains("nan_weights.onnx") && msg.contains("NaN or infinite"),
+                "{msg}"
+            );
+        }
+        // A finite change of the same weight still loads.
+        let path = dir.join("finite_weights.onnx");
+        std::fs::write(&path, valid_with_bias(0.25, 0)).unwrap();
+        OnnxPolicy::load(&path, &cfg, FIXTURE_TASK_VERSION).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -21,9 +21,9 @@ valid command (the arm moves), fault and scenario. The campaign is bounded: inpu
 batches (below the depth-10 history of the node's reliable readers, so none is dropped), each
 batch waits for its answers with a generous timeout, and the test stops after the last one.
 
-Not here yet: ONNX files over the graph (they need the /ppo_policy node's load service); the
-ONNX loader is covered by ``policy/tests/malformed_onnx_replay.rs`` and ``cargo fuzz run
-onnx_policy``. URDF files: the simulator loads no URDF over ROS (only its task's, at start), so
+ONNX files over the graph (through /ppo_policy's swap service) are in
+``test_malformed_policies.py``; the ONNX loader alone is also covered by
+``policy/tests/malformed_onnx_replay.rs`` and ``cargo fuzz run onnx_policy``. URDF files: the simulator loads no URDF over ROS (only its task's, at start), so
 URDF parsing is covered by ``core/tests/parsers_refuse_malformed_input.rs`` and ``cargo fuzz run
 urdf`` (fuzz/README.md).
 
@@ -408,7 +408,7 @@ def test_malformed_fault_requests_are_refused_with_the_reason(
             resp.message[:200],
         )
         for i, ((req, words, bad), resp) in enumerate(zip(campaign, responses))
-        # Answers are cut to 800 bytes (nodes/src/sim/panda.rs, MAX_RESPONSE_MESSAGE): the
+        # Answers are cut to 800 bytes (nodes/src/node.rs, MAX_RESPONSE_MESSAGE): the
         # start of a long bad value is still quoted.
         if resp.success
         or words not in resp.message

@@ -388,7 +388,9 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
                         }
                     }
                     if let Tag::Service(id) = p.tag {
-                        if let Err(e) = swap.send_response(id, std::mem::take(&mut response)) {
+                        if let Err(e) =
+                            ftc_nodes::send_response(&swap, id, std::mem::take(&mut response))
+                        {
                             log::warn!("could not answer swap_policy: {e}");
                         }
                     }
@@ -423,7 +425,7 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
                             message: format!("refused; the running policy continues: {e}"),
                             content_hash: String::new(),
                         };
-                        if let Err(e) = swap.send_response(id, resp) {
+                        if let Err(e) = ftc_nodes::send_response(&swap, id, resp) {
                             log::warn!("could not answer swap_policy: {e}");
                         }
                     }

@@ -36,6 +36,7 @@ use super::{
     faults::{fault_status, joint_fault, Active, Configured},
     latency::{LatencyHistogram, LatencyWindow},
 };
+pub use crate::node::{bound_message, MAX_RESPONSE_MESSAGE};
 use crate::{
     diagnostics::{overwrite, KeyId, StatusId},
     faults::parse_inject_fault,
@@ -427,13 +428,9 @@ impl PandaSim {
 
     /// `InjectFault`: a fault on one joint, now, for this episode (a reset
     /// applies the scenario's faults again).
+    /// Long answers (a quoted bad value) are cut where they are sent
+    /// ([`crate::serve_pending`]).
     pub fn inject_fault(&mut self, req: &InjectFaultRequest) -> InjectFaultResponse {
-        let mut resp = self.configure_fault(req);
-        bound_message(&mut resp.message);
-        resp
-    }
-
-    fn configure_fault(&mut self, req: &InjectFaultRequest) -> InjectFaultResponse {
         let names = self.joint_names.each_ref().map(String::as_str);
         let cmd = match parse_inject_fault(req, &names) {
             Ok(cmd) => cmd,
@@ -486,7 +483,7 @@ impl PandaSim {
     /// `LoadScenario`: the scenario of the following episodes (from the next
     /// reset).
     pub fn load_scenario(&mut self, req: &LoadScenarioRequest) -> LoadScenarioResponse {
-        let mut resp = match self.set_next_scenario(&req.scenario) {
+        match self.set_next_scenario(&req.scenario) {
             Ok(n) => LoadScenarioResponse {
                 success: true,
                 message: format!(
@@ -498,20 +495,16 @@ impl PandaSim {
                 success: false,
                 message: e,
             },
-        };
-        bound_message(&mut resp.message);
-        resp
+        }
     }
 
     /// `ResetEpisode`: optionally switch scenario, then reset with the seed.
     pub fn reset_episode(&mut self, req: &ResetEpisodeRequest) -> ResetEpisodeResponse {
         if !req.scenario.trim().is_empty() {
             if let Err(e) = self.set_next_scenario(&req.scenario) {
-                let mut message = format!("not reset: {e}");
-                bound_message(&mut message);
                 return ResetEpisodeResponse {
                     success: false,
-                    message,
+                    message: format!("not reset: {e}"),
                 };
             }
         }
@@ -835,29 +828,6 @@ impl PandaSim {
     }
 }
 
-/// Longest `message` of a service response, in bytes. A bad request can
-/// make an error long (it quotes the bad value: a 5,000-character joint
-/// name, a long path); a response that RustDDS has to fragment (above about
-/// 1.2 kB on loopback) never reaches an rclpy (Fast DDS) client, and the
-/// replies after it to that client stall too (found by
-/// tests/ros/test_malformed_inputs.py). So messages are cut to this length.
-pub const MAX_RESPONSE_MESSAGE: usize = 800;
-
-/// Cuts `message` to [`MAX_RESPONSE_MESSAGE`] bytes (on a character
-/// boundary), saying how long it was.
-pub fn bound_message(message: &mut String) {
-    if message.len() <= MAX_RESPONSE_MESSAGE {
-        return;
-    }
-    let total = message.len();
-    let mut cut = MAX_RESPONSE_MESSAGE - 48;
-    while !message.is_char_boundary(cut) {
-        cut -= 1;
-    }
-    message.truncate(cut);
-    let _ = write!(message, "... (cut, {total} bytes in all)");
-}
-
 fn unit(joint: usize) -> &'static str {
     if joint < 7 {
         "rad"
@@ -1022,14 +992,17 @@ mod tests {
 
     #[test]
     fn long_service_answers_are_cut_so_dds_does_not_fragment_them() {
+        use crate::node::BoundedResponse as _;
         let mut s = sim(SteppingMode::Realtime);
         let joint = "é".repeat(3000);
-        let resp = s.inject_fault(&InjectFaultRequest {
+        let mut resp = s.inject_fault(&InjectFaultRequest {
             joint: joint.clone(),
             model: "locked".into(),
             schedule: "always".into(),
             ..InjectFaultRequest::default()
         });
+        // As serve_pending sends it.
+        resp.bound();
         assert!(!resp.success);
         assert!(
             resp.message.len() <= MAX_RESPONSE_MESSAGE,
@@ -1043,7 +1016,8 @@ mod tests {
         );
         assert!(resp.message.ends_with(" bytes in all)"), "{}", resp.message);
         let path = format!("/tmp/{}/x.yaml", "d".repeat(2000));
-        let resp = s.load_scenario(&LoadScenarioRequest { scenario: path });
+        let mut resp = s.load_scenario(&LoadScenarioRequest { scenario: path });
+        resp.bound();
         assert!(!resp.success && resp.message.len() <= MAX_RESPONSE_MESSAGE);
         let mut short = "a short answer".to_owned();
         bound_message(&mut short);

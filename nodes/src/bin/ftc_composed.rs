@@ -1,0 +1,436 @@
+//! `ftc_composed`: the simulated arm and a controller in one process, the
+//! control loop on one thread, as ROS 2 composition runs nodes in one
+//! process (issue 7, the composed mode of the latency benchmark).
+//!
+//! Each cycle, on the wall clock at `control_rate_hz`: one simulator step
+//! with the latest command, the state handed to the controller in memory,
+//! its command handed back (validated and timed by the same
+//! [`ftc_nodes::sim::PandaSim`] code as a command from DDS), all on this
+//! thread with no allocation; only then the state is published on DDS for
+//! observers, and services and parameters are served (between steps).
+//!
+//! Two nodes share the process and its DDS participant:
+//! - `/panda_sim`: the simulator, with the standalone node's topics
+//!   (`/clock`, `/panda_sim/drawer_state`, `/panda_sim/episode_status`,
+//!   `/joint_states`, `/diagnostics`), services (`inject_fault`,
+//!   `clear_faults`, `load_scenario`, `reset_episode`) and parameters, less
+//!   `stepping_mode` (always realtime). It takes no `/panda_sim/commands`:
+//!   its controller is in the process.
+//! - `/ik_baseline` (an IK mode) or `/ppo_policy` (a policy file): the
+//!   controller, with the read-only parameter `controller` and a
+//!   `/diagnostics` status (its name, cycles, late wake-ups).
+//!
+//! Parameters go to the node that declares them: `controller` to the
+//! controller's, the rest to `/panda_sim`.
+//!
+//! At SIGTERM / Ctrl-C it prints one `ftc_composed latency:` line, with the
+//! keys of `panda_sim latency:` (sense→act from handing the state over to
+//! taking the command; missed cycles are ticks lost to late wake-ups) and
+//! the wake-up lateness of the loop (`wake_*`), which
+//! `scripts/bench_latency.sh --composed` reads.
+//!
+//! ```text
+//! ROS_DISTRO=jazzy ROS_DOMAIN_ID=7 target/release/ftc_composed --ros-args \
+//!     -p controller:=ik-closed-loop -p control_rate_hz:=1000
+//! ```
+
+use std::{
+    sync::Arc,
+    time::{Duration, Instant},
+};
+
+use anyhow::{bail, Context as _};
+use ftc_core::{
+    config::TaskConfig,
+    controller::{Controller, IkBaseline, IkBaselineConfig, IkMode},
+};
+use ftc_nodes::{
+    composed::ComposedLoop,
+    diagnostics::{KeyId, StatusId},
+    msgs::{
+        diagnostic_msgs::DiagnosticArray,
+        ftc_interfaces::{EpisodeStatus, InjectFault, LoadScenario, ResetEpisode},
+        sensor_msgs::JointState,
+        std_srvs::Trigger,
+    },
+    names::{self, panda_sim as endpoints},
+    panda_sim::{self as param, parameters as sim_parameters},
+    qos,
+    ros2_client::{NodeOptions, ParameterValue},
+    serve_pending,
+    sim::{LatencyHistogram, PandaSim, SimSettings, SteppingMode},
+    ClockPublisher, DiagnosticsBuilder, Level, ParamSpec, ParamTable, Params, RosArgs, RosNode,
+    RosPublisher, ShutdownFlag,
+};
+
+/// `/diagnostics` at least this often.
+const DIAGNOSTICS_PERIOD: Duration = Duration::from_millis(100);
+/// Longest sleep without looking at the shutdown flag.
+const POLL: Duration = Duration::from_millis(10);
+/// The controller parameter.
+const CONTROLLER: &str = "controller";
+/// Keys of the controller's `/diagnostics` status.
+const CONTROLLER_KEYS: [&str; 5] = [
+    "controller",
+    "cycles",
+    "missed_cycles",
+    "wake_late_p50_us",
+    "wake_late_max_us",
+];
+
+fn controller_parameters() -> ParamTable {
+    ParamTable::new(vec![ParamSpec::string(CONTROLLER, "ik-closed-loop")
+        .check_with(|v| match v {
+            ParameterValue::String(s)
+                if IkMode::from_name(s).is_ok() || s.ends_with(".onnx") => Ok(()),
+            other => Err(format!(
+                "{other:?} is not an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle) or a policy file (*.onnx)"
+            )),
+        })
+        .read_only()
+        .describe("the controller: an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle) or the path of a trained policy (*.onnx, checked against assets/task.yaml)")])
+    .expect("the controller parameter table is valid")
+}
+
+/// `/panda_sim`'s table without `stepping_mode` (always realtime here).
+fn panda_sim_parameters() -> ParamTable {
+    let specs = sim_parameters()
+        .specs()
+        .iter()
+        .filter(|s| s.name() != param::STEPPING_MODE)
+        .cloned()
+        .collect();
+    ParamTable::new(specs).expect("a subset of the panda_sim table is valid")
+}
+
+fn main() -> anyhow::Result<()> {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let (own_args, ros_args) = RosArgs::from_process()?;
+    let (sim_table, ctl_table) = (panda_sim_parameters(), controller_parameters());
+    match own_args.get(1).map(String::as_str) {
+        None => {}
+        Some("-h" | "--help") => {
+            println!(
+                "ftc_composed: the simulated Panda and a controller in one process.\n\n\
+                 Usage: ftc_composed [--ros-args -p NAME:=VALUE ...]\n\n\
+                 Parameters of the controller's node:\n{}\nParameters of /panda_sim:\n{}",
+                ctl_table.help(),
+                sim_table.help()
+            );
+            return Ok(());
+        }
+        Some(_) => bail!(
+            "unexpected arguments {:?}; use --ros-args -p NAME:=VALUE (see --help)",
+            &own_args[1..]
+        ),
+    }
+    if ros_args.node_name.is_some() {
+        bail!("ftc_composed runs two nodes (/panda_sim and its controller's); -r __node:= is not supported");
+    }
+    let (ctl_overrides, sim_overrides): (Vec<_>, Vec<_>) = ros_args
+        .parameters
+        .iter()
+        .cloned()
+        .partition(|(name, _)| ctl_table.spec(name).is_some());
+    let (sim_options, sim_params) = sim_table.install(NodeOptions::new(), &sim_overrides)?;
+    let (ctl_options, ctl_params) = ctl_table.install(NodeOptions::new(), &ctl_overrides)?;
+    let settings = settings(&sim_params);
+    let controller_name = ctl_params.string(CONTROLLER).unwrap_or_default();
+
+    let cfg = Arc::new(TaskConfig::shipped().context("loading the task (assets/task.yaml)")?);
+    let (controller, oracle) = controller(&cfg, &controller_name)?;
+    let controller_node_name = if controller_name.ends_with(".onnx") {
+        names::ppo_policy::NODE
+    } else {
+        names::ik_baseline::NODE
+    };
+    let sim = PandaSim::new(Arc::clone(&cfg), &settings).with_context(|| {
+        format!(
+            "starting the simulation with scenario {:?}",
+            settings.scenario
+        )
+    })?;
+    let mut lp = ComposedLoop::new(sim, controller, oracle);
+
+    let mut sim_node = RosNode::from_env("/", endpoints::NODE, &ros_args, sim_options)
+        .context("creating the /panda_sim node")?;
+    let namespace = ros_args.namespace.as_deref().unwrap_or("/");
+    let mut ctl_node = sim_node
+        .sibling(namespace, controller_node_name, ctl_options)
+        .context("creating the controller's node")?;
+    let mut out = Outputs {
+        clock: ClockPublisher::new(&mut sim_node)?,
+        drawer: sim_node.publisher(endpoints::DRAWER_STATE, &qos::realtime_topic())?,
+        status: sim_node.publisher(endpoints::EPISODE_STATUS, &qos::realtime_topic())?,
+        joints: sim_node.publisher(names::JOINT_STATES, &qos::realtime_topic())?,
+        diagnostics: sim_node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
+        controller_diagnostics: ctl_node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
+        controller_status: ControllerStatus::new(&ctl_node.fully_qualified_name()),
+        last_diagnostics: Instant::now(),
+    };
+    let inject = sim_node.server::<InjectFault>(endpoints::INJECT_FAULT)?;
+    let clear = sim_node.server::<Trigger>(endpoints::CLEAR_FAULTS)?;
+    let load = sim_node.server::<LoadScenario>(endpoints::LOAD_SCENARIO)?;
+    let reset = sim_node.server::<ResetEpisode>(endpoints::RESET_EPISODE)?;
+    sim_node.start_spinner()?;
+    ctl_node.start_spinner()?;
+    let shutdown = ShutdownFlag::install()?;
+
+    let mut period = Duration::from_secs_f64(1.0 / settings.control_rate_hz);
+    println!(
+        "ftc_composed ready: {} and {} ({}) on domain {}, realtime at {} Hz, scenario {:?}, seed {}",
+        sim_node.fully_qualified_name(),
+        ctl_node.fully_qualified_name(),
+        lp.controller().name(),
+        sim_node.domain_id(),
+        settings.control_rate_hz,
+        settings.scenario,
+        settings.seed
+    );
+
+    lp.hand_over();
+    out.state(lp.sim());
+    out.diagnostics(&mut lp, Instant::now());
+    let started = Instant::now();
+    let mut next_tick = started + period;
+    let mut overruns = 0_u64;
+    // How long each pass took from its start to the end of its DDS work.
+    let mut busy = LatencyHistogram::default();
+    while !shutdown.requested() {
+        let now = Instant::now();
+        if now < next_tick {
+            std::thread::sleep((next_tick - now).min(POLL));
+            continue;
+        }
+        let now_start = now;
+        // The control path: step, hand over, take the command.
+        lp.cycle(next_tick, now, period);
+        // Off the control path: observers, diagnostics, services, parameters.
+        out.state(lp.sim());
+        let now = Instant::now();
+        if lp.sim_mut().take_events() || now >= out.last_diagnostics + DIAGNOSTICS_PERIOD {
+            out.diagnostics(&mut lp, now);
+        }
+        let mut announce = false;
+        for (name, value) in sim_params.take_changes() {
+            announce |= apply_parameter(lp.sim_mut(), &name, &value, &mut period);
+        }
+        let sim = lp.sim_mut();
+        serve_pending(&inject, |req| sim.inject_fault(&req));
+        serve_pending(&clear, |_| sim.clear_faults());
+        serve_pending(&load, |req| sim.load_scenario(&req));
+        serve_pending(&reset, |req| {
+            let resp = sim.reset_episode(&req);
+            announce |= resp.success;
+            resp
+        });
+        if announce {
+            lp.hand_over();
+            out.state(lp.sim());
+        }
+        busy.push(now_start.elapsed());
+        next_tick += period;
+        if next_tick + period < Instant::now() {
+            // More than a period behind: skip ahead, do not catch up.
+            overruns += 1;
+            next_tick = Instant::now() + period;
+        }
+    }
+    report_latency(&lp, &busy, overruns, started.elapsed());
+    drop((out, inject, clear, load, reset));
+    ctl_node.shutdown();
+    sim_node.shutdown();
+    Ok(())
+}
+
+/// The controller by name: an IK mode, or a trained policy file checked
+/// against the shipped task and its version. Returns whether it is the
+/// fault-aware oracle (which gets the drivers' fault flags).
+fn controller(cfg: &Arc<TaskConfig>, name: &str) -> anyhow::Result<(Box<dyn Controller>, bool)> {
+    if name.ends_with(".onnx") {
+        let task_file = ftc_core::assets::asset("task.yaml");
+        let version = ftc_policy::task_version_of_file(&task_file)
+            .with_context(|| format!("hashing the task file {}", task_file.display()))?;
+        let policy = ftc_policy::OnnxPolicy::load(name, cfg, &version)
+            .with_context(|| format!("loading the policy {name:?}"))?;
+        let c = ftc_policy::PolicyController::new(policy, Arc::clone(cfg))?;
+        return Ok((Box::new(c), false));
+    }
+    let mode = IkMode::from_name(name)?;
+    let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
+    Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
+}
+
+/// The whole run's figures, one line on stdout for
+/// `scripts/bench_latency.sh --composed`, with the keys of `panda_sim
+/// latency:` (in µs, quantiles to 1 µs), the loop's wake-up lateness
+/// (`wake_*`) and the time of a whole pass: the cycle, publishing for
+/// observers, diagnostics, services and parameters (`pass_*`).
+fn report_latency(lp: &ComposedLoop, busy: &LatencyHistogram, overruns: u64, elapsed: Duration) {
+    let h = lp.sim().latency_histogram();
+    let w = lp.wake_lateness();
+    let (missed, most_missed) = lp.missed_cycles();
+    let us = |d: Duration| d.as_secs_f64() * 1e6;
+    let steps = lp.cycles();
+    println!(
+        "ftc_composed latency: commands {} p50_us {:.0} p90_us {:.0} p99_us {:.0} p999_us {:.0} \
+         max_us {:.0} mean_us {:.1} over_500us {} missed_cycles {} most_missed_in_a_row {} \
+         steps {} overruns {} seconds {:.1} rate_hz {:.1} wake_p50_us {:.0} wake_p99_us {:.0} \
+         wake_max_us {:.0} pass_p50_us {:.0} pass_p99_us {:.0} pass_max_us {:.0} rejected {}",
+        h.count(),
+        us(h.quantile(0.5)),
+        us(h.quantile(0.9)),
+        us(h.quantile(0.99)),
+        us(h.quantile(0.999)),
+        us(h.max()),
+        us(h.mean()),
+        h.above(Duration::from_micros(500)),
+        missed,
+        most_missed,
+        steps,
+        overruns,
+        elapsed.as_secs_f64(),
+        steps as f64 / elapsed.as_secs_f64().max(1e-9),
+        us(w.quantile(0.5)),
+        us(w.quantile(0.99)),
+        us(w.max()),
+        us(busy.quantile(0.5)),
+        us(busy.quantile(0.99)),
+        us(busy.max()),
+        lp.rejected(),
+    );
+}
+
+/// The controller node's `/diagnostics` status.
+struct ControllerStatus {
+    builder: DiagnosticsBuilder,
+    id: StatusId,
+    keys: [KeyId; 5],
+}
+
+impl ControllerStatus {
+    fn new(node: &str) -> Self {
+        let mut builder = DiagnosticsBuilder::new();
+        let name = format!("{}: controller", node.trim_start_matches('/'));
+        let id = builder.add_status(&name, "ftc_composed", &CONTROLLER_KEYS);
+        let keys = CONTROLLER_KEYS.map(|k| builder.key(id, k).expect("declared"));
+        Self { builder, id, keys }
+    }
+
+    fn update(&mut self, lp: &ComposedLoop) {
+        let (b, id, k) = (&mut self.builder, self.id, &self.keys);
+        b.stamp(lp.sim().clock().now());
+        let (missed, _) = lp.missed_cycles();
+        let level = if lp.rejected() > 0 {
+            Level::Warn
+        } else {
+            Level::Ok
+        };
+        b.set(
+            id,
+            level,
+            format_args!(
+                "composed with /panda_sim: in-memory state and commands ({} refused)",
+                lp.rejected()
+            ),
+        );
+        b.set_value(id, k[0], lp.controller().name());
+        b.set_value(id, k[1], lp.cycles());
+        b.set_value(id, k[2], missed);
+        let w = lp.wake_lateness();
+        b.set_value(id, k[3], w.quantile(0.5).as_micros());
+        b.set_value(id, k[4], w.max().as_micros());
+    }
+}
+
+/// The publishers, and when `/diagnostics` last went out.
+struct Outputs {
+    clock: ClockPublisher,
+    drawer: RosPublisher<JointState>,
+    status: RosPublisher<EpisodeStatus>,
+    joints: RosPublisher<JointState>,
+    diagnostics: RosPublisher<DiagnosticArray>,
+    controller_diagnostics: RosPublisher<DiagnosticArray>,
+    controller_status: ControllerStatus,
+    last_diagnostics: Instant,
+}
+
+impl Outputs {
+    /// The state of this step for observers: clock, drawer, episode
+    /// status, and the joint states last (as `/panda_sim` publishes them).
+    fn state(&mut self, sim: &PandaSim) {
+        let results = [
+            self.clock.publish(sim.clock().now()),
+            self.drawer.publish(sim.drawer_state()),
+            self.status.publish(sim.episode_status()),
+            self.joints.publish(sim.joint_states()),
+        ];
+        for r in results {
+            if let Err(e) = r {
+                log::warn!("{e}");
+            }
+        }
+    }
+
+    fn diagnostics(&mut self, lp: &mut ComposedLoop, now: Instant) {
+        lp.sim_mut().update_diagnostics(now);
+        self.controller_status.update(lp);
+        let results = [
+            self.diagnostics.publish(lp.sim().diagnostics().buffer()),
+            self.controller_diagnostics
+                .publish(self.controller_status.builder.buffer()),
+        ];
+        for r in results {
+            if let Err(e) = r {
+                log::warn!("{e}");
+            }
+        }
+        self.last_diagnostics = now;
+    }
+}
+
+/// The start-up settings from `/panda_sim`'s parameters.
+fn settings(params: &Params) -> SimSettings {
+    SimSettings {
+        scenario: params.string(param::SCENARIO).unwrap_or_default(),
+        seed: params.i64(param::SEED).unwrap_or(0).max(0) as u64,
+        mode: SteppingMode::Realtime,
+        watchdog_timeout: Duration::from_secs_f64(
+            params.f64(param::WATCHDOG_TIMEOUT_S).unwrap_or(0.5),
+        ),
+        control_rate_hz: params.f64(param::CONTROL_RATE_HZ).unwrap_or(60.0),
+    }
+}
+
+/// Applies an accepted change of a `/panda_sim` parameter (the table has
+/// checked its value), between steps. Returns whether a new episode started.
+fn apply_parameter(
+    sim: &mut PandaSim,
+    name: &str,
+    value: &ParameterValue,
+    period: &mut Duration,
+) -> bool {
+    log::info!("parameter {name} = {value:?}");
+    match (name, value) {
+        (param::CONTROL_RATE_HZ, ParameterValue::Double(hz)) => {
+            *period = Duration::from_secs_f64(1.0 / hz);
+            sim.set_control_rate(*hz);
+            false
+        }
+        (param::SCENARIO, ParameterValue::String(s)) => {
+            if let Err(e) = sim.set_scenario_param(s) {
+                log::error!("scenario parameter {s:?} not loaded: {e}");
+            }
+            false
+        }
+        (param::SEED, ParameterValue::Integer(seed)) => {
+            sim.reset((*seed).max(0) as u64);
+            true
+        }
+        (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {
+            sim.set_watchdog_timeout(Duration::from_secs_f64(*s));
+            false
+        }
+        _ => false,
+    }
+}

@@ -1,0 +1,93 @@
+//! What the composed mode adds to the control path allocates nothing once
+//! warm: the hand-over of [`ComposedLoop`] (the state handed to the
+//! closed-loop IK, its command validated, taken and timed) neither allocates
+//! nor frees, during the episode and after it ends (the simulator then holds
+//! the arm while the controller goes on answering). The physics step is the
+//! simulator's own and is only reported.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ftc_core::config::TaskConfig;
+use ftc_core::controller::{IkBaseline, IkBaselineConfig, IkMode};
+use ftc_nodes::composed::ComposedLoop;
+use ftc_nodes::sim::{PandaSim, SimSettings, SteppingMode};
+
+struct Counting;
+
+thread_local! {
+    /// Allocations and frees made by this thread while counting.
+    static COUNT: Cell<Option<(usize, usize)>> = const { Cell::new(None) };
+}
+
+fn note(alloc: bool) {
+    // `try_with`: the allocator also runs while thread-locals are torn down.
+    let _ = COUNT.try_with(|c| {
+        if let Some((a, f)) = c.get() {
+            c.set(Some(if alloc { (a + 1, f) } else { (a, f + 1) }));
+        }
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note(true);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        note(false);
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+#[test]
+fn a_warm_composed_cycle_neither_allocates_nor_frees() {
+    let cfg = Arc::new(TaskConfig::shipped().unwrap());
+    let settings = SimSettings {
+        scenario: "no_fault".into(),
+        seed: 0,
+        mode: SteppingMode::Realtime,
+        watchdog_timeout: Duration::from_millis(500),
+        control_rate_hz: 1000.0,
+    };
+    let sim = PandaSim::new(Arc::clone(&cfg), &settings).unwrap();
+    let ik = IkBaseline::new(
+        IkMode::ClosedLoop,
+        IkBaselineConfig::shipped().unwrap(),
+        cfg,
+    )
+    .unwrap();
+    let mut lp = ComposedLoop::new(sim, Box::new(ik), false);
+    lp.hand_over();
+    let period = Duration::from_millis(1);
+    let t0 = Instant::now();
+    let tick = |k: u32| t0 + period * k;
+    for k in 0..20 {
+        lp.cycle(tick(k), tick(k), period);
+    }
+    // The physics step itself (ftc-core's DrawerEnv on rapier) allocates
+    // inside rapier; that is the simulator's, the same in the standalone
+    // node. Counted here is what the composed mode adds to each cycle: the
+    // hand-over of the state, the controller, the command taken and timed.
+    let mut handed = (0, 0);
+    let mut stepped = (0, 0);
+    for k in 20..700 {
+        COUNT.with(|c| c.set(Some((0, 0))));
+        lp.sim_mut().step_realtime(tick(k));
+        let s = COUNT.with(|c| c.replace(None)).unwrap();
+        stepped = (stepped.0 + s.0, stepped.1 + s.1);
+        COUNT.with(|c| c.set(Some((0, 0))));
+        lp.hand_over();
+        let h = COUNT.with(|c| c.replace(None)).unwrap();
+        handed = (handed.0 + h.0, handed.1 + h.1);
+    }
+    eprintln!("680 physics steps: {stepped:?} allocations, frees (rapier, not asserted)");
+    assert!(lp.sim().is_over(), "the episode should have ended");
+    assert_eq!(handed, (0, 0), "allocations, frees in 680 hand-overs");
+    assert_eq!(lp.sim().latency_histogram().count(), 701);
+}
