@@ -62,6 +62,8 @@ class Args:
     """training fault mix: none | paper (authors' mix on panda_joint3) | all | a scenario name"""
     reward: str = "paper"
     """reward variant: paper | grasp"""
+    task: str = ""
+    """task file (default: the shipped assets/task.yaml); an export carries that file's task version"""
     num_envs: int = 128
     """parallel environments"""
     num_steps: int = 32
@@ -510,7 +512,8 @@ def train(args: Args) -> dict:
     run = Path(args.run_dir) / args.exp_name
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
 
-    env = ftc_env.VecEnv(args.num_envs, seed=args.seed, faults=args.faults, reward=args.reward)
+    env = ftc_env.VecEnv(args.num_envs, seed=args.seed, faults=args.faults, reward=args.reward,
+                         task=args.task or None)
     info = env.info()
     obs_dim, act_dim, priv_dim = info["obs_dim"], info["action_dim"], info["privileged_dim"]
     term_names = info["reward_terms"]

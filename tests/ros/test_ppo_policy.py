@@ -7,7 +7,7 @@ rclpy:
 - the shipped policy (policies/default.onnx) runs a full lockstep episode with panda_joint3
   stuck, with the outcome of the in-process ``ftc episode`` for the same seed;
 - a swap during an episode changes the active policy (ActivePolicy's content hash) while the
-  lockstep steps keep coming, one per command;
+  realtime episode goes on with no gap in commands (the simulator's watchdog never trips);
 - bad policy files (empty, truncated, random bytes, wrong input/output width, other joint order,
   other task version, a network that gives NaN, no metadata) are each refused with their own
   message while commands keep flowing and the running policy stays;
@@ -293,39 +293,51 @@ def test_the_shipped_policy_opens_the_drawer_with_joint3_stuck_like_in_process(
 def test_a_swap_during_an_episode_changes_the_policy_with_no_gap(
     probe: Probe, rust_node: RustNodeLauncher, policies: Path
 ) -> None:
+    # Realtime, so that the episode lasts its 8.3 s whatever the machine (in lockstep it
+    # can end before a swap's answer comes back: the simulator rests once it is over), and
+    # started on the fixture policy (random weights: it does not open the drawer early).
     watch = Watch(probe)
-    policy, sim = start_graph(rust_node, "lockstep", "no_fault")
+    other = policies / "valid.onnx"
+    policy, sim = start_graph(
+        rust_node, "realtime", "no_fault", policy_args=("-p", f"policy_path:={other}")
+    )
     assert probe.spin_until(
         lambda: watch.last is not None and watch.last.step > 20, 60.0
     )
-    other = policies / "valid.onnx"
+    r = swap(probe, SHIPPED)
+    assert r.success and r.content_hash == sha256(SHIPPED), r.message
+    step_at_swap = watch.last.step
+    assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(SHIPPED)), 10.0)
     r = swap(probe, other)
     assert r.success, r.message
     assert r.content_hash == sha256(other)
-    step_at_swap = watch.last.step
     assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(other)), 10.0)
-    r = swap(probe, SHIPPED)
-    assert r.success and r.content_hash == sha256(SHIPPED), r.message
-    assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(SHIPPED)), 10.0)
     hashes = [a.content_hash for a in watch.active]
-    assert hashes[-2:] == [sha256(other), sha256(SHIPPED)], hashes
-    # Lockstep takes one step per command: the steps go on to the end of the episode.
+    assert hashes[-2:] == [sha256(SHIPPED), sha256(other)], hashes
+    # The episode went on through both swaps to its end ...
     assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), watch.last
     assert watch.last.step > step_at_swap
+    # ... and the commands never stopped for the simulator's watchdog (0.1 s: six cycles).
     assert not any(s.held_by_watchdog for s in watch.statuses)
     probe.spin_until(
         lambda: (
             (c := watch.status("panda_sim: commands")) is not None
-            and int(value(c, "received")) >= watch.last.step
+            and int(value(c, "received")) >= 0.8 * watch.last.step
         ),
         5.0,
     )
     c = watch.status("panda_sim: commands")
     assert int(value(c, "rejected")) == 0, c
-    assert int(value(c, "received")) >= watch.last.step, c
+    assert int(value(c, "received")) >= 0.8 * watch.last.step, c
     assert all(len(cmd) == 9 and all(map(math.isfinite, cmd)) for cmd in watch.commands)
-    p = watch.status("ppo_policy: policy")
-    assert p is not None and value(p, "swaps") == "2", p
+    # The node's /diagnostics (every 0.5 s) count both swaps.
+    assert probe.spin_until(
+        lambda: (
+            (p := watch.status("ppo_policy: policy")) is not None
+            and value(p, "swaps") == "2"
+        ),
+        5.0,
+    ), watch.status("ppo_policy: policy")
     assert policy.alive() and sim.alive()
 
 
@@ -378,8 +390,11 @@ def test_parameters_swap_the_policy_and_switch_the_controller(
     for controller in ["ik", "policy", "ik-closed-loop", "policy"]:
         r = set_param(probe, "controller", controller)
         assert r.successful, r.reason
+        # `ik` plans its whole trajectory first (on a thread of its own, ~0.3 s from the
+        # start pose; longer from wherever the fixture policy left the arm, on a loaded box).
         assert probe.spin_until(
-            lambda c=controller: watch.active_is(controller=c), 10.0
+            lambda c=controller: watch.active_is(controller=c),
+            60.0 if controller == "ik" else 10.0,
         ), (
             controller,
             watch.active[-1:],

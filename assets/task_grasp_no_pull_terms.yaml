@@ -1,0 +1,114 @@
+# Training stage 2 of the shipped default policy (training/train_default.sh):
+# assets/task.yaml with the grasp reward's drawer-speed terms off
+# (grasped_pull_weight = ungrasped_pull_penalty = 0), as the variant stood when
+# that stage ran. Only for training: a policy exported on it carries this
+# file's task version, which the nodes and `ftc eval` refuse.
+# The drawer task, declared as data. Values follow the authors' Isaac Lab
+# `franka_cabinet` environment (FACTS.md §2) unless a comment says otherwise.
+# Units: metres, radians, seconds, kilograms, newtons.
+
+scene:
+  robot_urdf: panda.urdf
+  cabinet_urdf: cabinet.urdf
+  # The robot stands 1 m in front of the cabinet, turned 180° to face it.
+  robot_base: { xyz: [1.0, 0.0, 0.0], rpy: [0.0, 0.0, 3.141592653589793] }
+  cabinet_base: { xyz: [0.0, 0.0, 0.4], rpy: [0.0, 0.0, 0.0] }
+  gravity: [0.0, 0.0, -9.81]
+  friction: 1.0
+  restitution: 0.0
+  solver_iterations: 4
+
+timing:
+  physics_dt_s: 0.008333333333333333   # 1/120 s
+  decimation: 2                        # physics steps per control step: 60 Hz control
+  episode_steps: 500                   # 8.33 s
+
+robot:
+  arm_joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, panda_joint7]
+  finger_joints: [panda_finger_joint1, panda_finger_joint2]
+  base_link: panda_link0
+  hand_link: panda_hand
+  tcp_link: panda_hand_tcp
+  left_finger_link: panda_leftfinger
+  right_finger_link: panda_rightfinger
+  # Robot grasp point: the midpoint of the two finger links moved along the
+  # hand's z axis to the centre of the finger pads (= the TCP when the fingers
+  # are symmetric). The authors' (0, 0.04, 0) offset in their USD's link-7
+  # frame names the same physical point.
+  grasp_offset_in_hand: [0.0, 0.0, 0.045]
+  default_pose: [1.157, -1.066, -0.155, -2.239, -1.841, 1.003, 0.469, 0.035, 0.035]
+  reset_noise_rad: 0.125
+  # Effort below which a finger does not count as closed on the handle (N).
+  grasp_min_finger_effort_n: 5.0
+
+actuators:
+  arm: { stiffness: 80.0, damping: 4.0, effort: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0] }
+  fingers: { stiffness: 2000.0, damping: 100.0, effort: 200.0 }
+  # Reflected rotor inertia per joint (kg·m² / kg), which real drives have;
+  # it keeps the 15 g fingers stable at 120 Hz.
+  arm_armature: 0.1
+  finger_armature: 0.1
+  # Holding torque of a joint's brake as a multiple of its effort limit.
+  brake_effort_factor: 10.0
+  brake_stiffness: 10000.0
+  brake_damping: 400.0
+
+drawer:
+  joint: drawer_top_joint
+  link: drawer_top
+  handle_link: drawer_handle_top
+  # Drawer grasp point in the drawer link's frame (the handle bar's centre).
+  grasp_offset: [0.3, 0.01, 0.0]
+  # The authors' weak closing drive, toward 0 m (N/m, N·s/m).
+  closing_stiffness: 10.0
+  closing_damping: 1.0
+
+observation:
+  velocity_scale: 0.1
+  clip: 5.0
+
+action:
+  clip: 1.0
+  # target += speed_scale · dt · a · action_scale
+  action_scale: 7.5
+  arm_speed_scale: 1.0
+  finger_speed_scale: 0.1
+
+reward:
+  variant: paper
+  dist_weight: 2.0
+  rot_weight: 0.5
+  open_weight: 7.5
+  # Isaac Lab 1.0 doubles the (squared) distance reward within this distance.
+  dist_bonus_radius_m: 0.02
+  open_bonus_1: { above_m: 0.01, value: 0.5 }
+  open_bonus_2: { above_m: 0.2, handle_factor: 1.0 }
+  open_bonus_3: { above_m: 0.39, handle_factor: 2.0 }
+  # Only used by the `grasp` variant (core/src/task/reward.rs), where opening
+  # pays only while grasping: the open term and the bonuses count only while
+  # both finger pads hold the handle bar (so hooking it earns nothing), plus a
+  # bonus per step while holding, pre-grasp finger shaping (fingers open while
+  # the grasp points are farther apart than pregrasp_radius_m; within it, and
+  # with the left finger above and the right one below the bar, reward for
+  # closing them) and a penalty on end-effector speed above a comfort speed.
+  grasp_weight: 2.0
+  ee_speed_comfort_mps: 0.8
+  ee_speed_penalty: 2.0
+  # Sharp reach 1 − tanh(d / reach_scale_m) (the paper's 1/(1+d²) is flat at
+  # the centimetre scale of a grasp), and the same again while the fingers
+  # straddle the bar.
+  reach_weight: 2.0
+  reach_scale_m: 0.05
+  straddle_weight: 2.0
+  pregrasp_radius_m: 0.03
+  # Per m/s of drawer opening speed: a reward while grasping (equal to the
+  # speed penalty, so pulling faster than the comfort speed gains nothing) and
+  # a penalty while not (hooking the bar and yanking costs).
+  grasped_pull_weight: 0.0
+  ungrasped_pull_penalty: 0.0
+  closure_weight: 1.0
+  open_fingers_weight: 0.25
+  finger_open_m: 0.04
+
+success:
+  drawer_open_m: 0.37
