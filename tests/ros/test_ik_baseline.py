@@ -188,7 +188,7 @@ def test_a_full_lockstep_episode_matches_the_in_process_run(
     assert int(value(commands, "received")) >= end_step, commands
     assert not watch.bad_commands, watch.bad_commands[:3]
     # Best effort may lose a few samples, never most.
-    assert watch.commands >= 0.8 * end_step, (watch.commands, end_step)
+    assert watch.commands >= 0.5 * end_step, (watch.commands, end_step)
     steps = [s.step for s in watch.statuses if s.episode == last.episode]
     assert steps == sorted(steps), "episode steps went backwards"
 

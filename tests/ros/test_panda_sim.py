@@ -259,7 +259,9 @@ def test_a_command_moves_the_arm_and_malformed_ones_are_rejected(
 def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
     probe: Probe, rust_node: RustNodeLauncher
 ) -> None:
-    start(rust_node, "watchdog_timeout_s:=0.5")
+    # 20 Hz of wall clock for the 60 Hz task: an episode (500 steps) lasts 25 s, so it does not
+    # end (and hold the arm) while a loaded machine is still making the first service calls.
+    start(rust_node, "watchdog_timeout_s:=0.5", "control_rate_hz:=20.0")
     joints = Listener(probe, JointState, "/joint_states")
     diags = Listener(probe, DiagnosticArray, "/diagnostics")
     statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
@@ -277,13 +279,22 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
         resp = probe.call(InjectFault, "/panda_sim/inject_fault", bad)
         assert not resp.success and needle in resp.message, resp.message
 
+    # A fresh episode for the motion checks below (the refusals above may have taken long).
+    reset = probe.call(
+        ResetEpisode, "/panda_sim/reset_episode", ResetEpisode.Request(seed=1)
+    )
+    assert reset.success, reset.message
     ok = probe.call(
         InjectFault,
         "/panda_sim/inject_fault",
         req(joint="panda_joint3", model="locked", schedule="always"),
     )
     assert ok.success and "panda_joint3" in ok.message, ok.message
-    assert probe.spin_until(lambda: joints.last is not None, 5.0)
+    # The joint state of the new episode (its start pose), not the last one before the reset.
+    assert probe.spin_until(
+        lambda: statuses.last is not None and statuses.last.episode >= 1, 10.0
+    )
+    probe.spin_for(0.3)
     q0 = list(joints.last.position)
     target = list(q0)
     target[0] += 0.3  # panda_joint1 moves ...
@@ -371,8 +382,9 @@ def test_the_watchdog_holds_the_arm_until_commands_resume(
 
     assert cmd.stream_until(
         far,
-        lambda: not statuses.last.held_by_watchdog
-        and joints.last.position[0] - held > 0.2,
+        lambda: (
+            not statuses.last.held_by_watchdog and joints.last.position[0] - held > 0.2
+        ),
         15.0,
     ), (held, joints.last.position[0], statuses.last.held_by_watchdog)
 
