@@ -477,11 +477,9 @@ pub fn plan_children(opts: &LaunchOptions) -> Result<Vec<ChildSpec>, LaunchError
         crate::panda_sim::SCENARIO,
         &quote_param(&opts.scenario),
     ));
-    // A ROS integer parameter is an int64: the uint64 seed goes as the
-    // int64 of the same bits (the simulator reads it back so).
     sim.extend(param(
         crate::panda_sim::SEED,
-        &(opts.seed as i64).to_string(),
+        &crate::panda_sim::seed_to_param(opts.seed).to_string(),
     ));
     let mut children = Vec::new();
     if let Some(bag) = &opts.record {

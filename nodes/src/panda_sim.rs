@@ -13,6 +13,18 @@ pub const STEPPING_MODE: &str = "stepping_mode";
 pub const SCENARIO: &str = "scenario";
 /// `seed`: seed of the first episode.
 pub const SEED: &str = "seed";
+/// The episode seed a `seed` parameter value stands for: ROS integer
+/// parameters are int64, episode seeds uint64, so a seed travels as the
+/// int64 of the same bits (-1 is `u64::MAX`).
+pub fn seed_from_param(value: i64) -> u64 {
+    value as u64
+}
+
+/// The `seed` parameter value of an episode seed (see [`seed_from_param`]).
+pub fn seed_to_param(seed: u64) -> i64 {
+    seed as i64
+}
+
 /// `watchdog_timeout_s`: hold the arm when commands stop for this long.
 pub const WATCHDOG_TIMEOUT_S: &str = "watchdog_timeout_s";
 
@@ -66,5 +78,9 @@ mod tests {
             .is_err());
         assert!(t.check(SEED, &ParameterValue::Integer(-1), None).is_ok());
         assert!(t.check(SEED, &ParameterValue::Double(1.0), None).is_err());
+        for seed in [0, 7, 1 << 63, u64::MAX] {
+            assert_eq!(seed_from_param(seed_to_param(seed)), seed);
+        }
+        assert_eq!(seed_from_param(-1), u64::MAX);
     }
 }

@@ -393,7 +393,7 @@ impl Outputs {
 fn settings(params: &Params) -> SimSettings {
     SimSettings {
         scenario: params.string(param::SCENARIO).unwrap_or_default(),
-        seed: params.i64(param::SEED).unwrap_or(0).max(0) as u64,
+        seed: param::seed_from_param(params.i64(param::SEED).unwrap_or(0)),
         mode: SteppingMode::Realtime,
         watchdog_timeout: Duration::from_secs_f64(
             params.f64(param::WATCHDOG_TIMEOUT_S).unwrap_or(0.5),
@@ -424,7 +424,7 @@ fn apply_parameter(
             false
         }
         (param::SEED, ParameterValue::Integer(seed)) => {
-            sim.reset((*seed).max(0) as u64);
+            sim.reset(param::seed_from_param(*seed));
             true
         }
         (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {

@@ -347,8 +347,7 @@ fn settings(params: &Params) -> anyhow::Result<SimSettings> {
     let mode = params.string(param::STEPPING_MODE).unwrap_or_default();
     Ok(SimSettings {
         scenario: params.string(param::SCENARIO).unwrap_or_default(),
-        // The uint64 seed travels as the int64 of the same bits.
-        seed: params.i64(param::SEED).unwrap_or(0) as u64,
+        seed: param::seed_from_param(params.i64(param::SEED).unwrap_or(0)),
         mode: SteppingMode::parse(&mode)
             .with_context(|| format!("stepping_mode {mode:?} is not realtime or lockstep"))?,
         watchdog_timeout: Duration::from_secs_f64(
@@ -394,7 +393,7 @@ fn apply_parameter(
         }
         (param::SEED, ParameterValue::Integer(seed)) => {
             // A new seed starts a new episode with it, as reset_episode does.
-            sim.reset(*seed as u64);
+            sim.reset(param::seed_from_param(*seed));
             true
         }
         (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {
