@@ -28,7 +28,7 @@
 //! line: the sense→act latency of the whole run (publish of a state → the
 //! first command after it) with its quantiles, missed cycles and overruns,
 //! which `scripts/bench_latency.sh` reads. Service answers are cut to
-//! [`ftc_nodes::sim::MAX_RESPONSE_MESSAGE`] bytes (a fragmented DDS reply
+//! [`ftc_nodes::MAX_RESPONSE_MESSAGE`] bytes (a fragmented DDS reply
 //! does not reach rclpy clients).
 //!
 //! ```text

@@ -17,6 +17,5 @@ mod panda;
 pub use command::{CommandError, InlineValues, JointCommand};
 pub use latency::{LatencyHistogram, LatencyWindow};
 pub use panda::{
-    bound_message, load_scenario, CommandOutcome, PandaSim, SimSettings, SteppingMode,
-    MAX_RESPONSE_MESSAGE, REJECTION_WARN_HOLD,
+    load_scenario, CommandOutcome, PandaSim, SimSettings, SteppingMode, REJECTION_WARN_HOLD,
 };

@@ -36,7 +36,6 @@ use super::{
     faults::{fault_status, joint_fault, Active, Configured},
     latency::{LatencyHistogram, LatencyWindow},
 };
-pub use crate::node::{bound_message, MAX_RESPONSE_MESSAGE};
 use crate::{
     diagnostics::{overwrite, KeyId, StatusId},
     faults::parse_inject_fault,
@@ -839,6 +838,7 @@ fn unit(joint: usize) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::node::{bound_message, MAX_RESPONSE_MESSAGE};
     use ftc_msgs::diagnostic_msgs::DiagnosticStatus;
 
     fn settings(mode: SteppingMode) -> SimSettings {
