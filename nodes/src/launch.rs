@@ -1044,7 +1044,6 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
                 if let Some(outcome) = outcome {
                     let last = watch.last().cloned();
                     let ended = watch.episode().unwrap_or(0);
-                    steps_before += last.as_ref().map_or(0, |s| s.step);
                     results.push(EpisodeResult {
                         spec: spec.clone(),
                         outcome,
@@ -1053,6 +1052,10 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
                     let Some(next) = opts.next_episodes.get(results.len() - 1) else {
                         break Ok(outcome);
                     };
+                    steps_before += results
+                        .last()
+                        .and_then(|r| r.last_status.as_ref())
+                        .map_or(0, |s| s.step);
                     // The controller's answer to the last state is on its
                     // way; let it land (the simulator ignores it: the
                     // episode is over) before the next episode starts.
@@ -1109,20 +1112,9 @@ pub fn launch(opts: &LaunchOptions, shutdown: &ShutdownFlag) -> Result<LaunchRep
             });
         }
     };
-    // Steps of all episodes followed: those ended, plus the current one if
-    // it was cut short (an error, Ctrl-C).
-    let current_ended = results.len() == 1 + opts.next_episodes.len()
-        || watch.last().is_none_or(|l| {
-            results
-                .last()
-                .is_some_and(|r| r.last_status.as_ref() == Some(l))
-        });
-    let total_steps = steps_before
-        + if current_ended {
-            0
-        } else {
-            watch.last().map_or(0, |l| l.step)
-        };
+    // Steps of all episodes followed: those before the one followed last,
+    // plus its own (ended, or cut short by an error or Ctrl-C).
+    let total_steps = steps_before + watch.last().map_or(0, |l| l.step);
     let (episode_wall, timed_steps) = match episode_start {
         Some((t, first)) if total_steps > 0 => (t.elapsed(), total_steps.saturating_sub(first)),
         _ => (Duration::ZERO, 0),
