@@ -5,8 +5,6 @@
 //! the arm while the controller goes on answering). The physics step is the
 //! simulator's own and is only reported.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -15,35 +13,11 @@ use ftc_core::controller::{IkBaseline, IkBaselineConfig, IkMode};
 use ftc_nodes::composed::ComposedLoop;
 use ftc_nodes::sim::{PandaSim, SimSettings, SteppingMode};
 
-struct Counting;
-
-thread_local! {
-    /// Allocations and frees made by this thread while counting.
-    static COUNT: Cell<Option<(usize, usize)>> = const { Cell::new(None) };
-}
-
-fn note(alloc: bool) {
-    // `try_with`: the allocator also runs while thread-locals are torn down.
-    let _ = COUNT.try_with(|c| {
-        if let Some((a, f)) = c.get() {
-            c.set(Some(if alloc { (a + 1, f) } else { (a, f + 1) }));
-        }
-    });
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note(true);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note(false);
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn a_warm_composed_cycle_neither_allocates_nor_frees() {
@@ -77,13 +51,13 @@ fn a_warm_composed_cycle_neither_allocates_nor_frees() {
     let mut handed = (0, 0);
     let mut stepped = (0, 0);
     for k in 20..700 {
-        COUNT.with(|c| c.set(Some((0, 0))));
+        counting_alloc::start();
         lp.sim_mut().step_realtime(tick(k));
-        let s = COUNT.with(|c| c.replace(None)).unwrap();
+        let s = counting_alloc::stop();
         stepped = (stepped.0 + s.0, stepped.1 + s.1);
-        COUNT.with(|c| c.set(Some((0, 0))));
+        counting_alloc::start();
         lp.hand_over();
-        let h = COUNT.with(|c| c.replace(None)).unwrap();
+        let h = counting_alloc::stop();
         handed = (handed.0 + h.0, handed.1 + h.1);
     }
     eprintln!("680 physics steps: {stepped:?} allocations, frees (rapier, not asserted)");

@@ -5,8 +5,6 @@
 //! take of the process makes one allocation (a lazy one-time
 //! initialisation); every one after it none, which is what is asserted.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -14,35 +12,11 @@ use ftc_core::config::TaskConfig;
 use ftc_core::controller::IkBaselineConfig;
 use ftc_nodes::control::{swap::load_policy, SwapWorker, Switchable};
 
-struct Counting;
-
-thread_local! {
-    /// Allocations and frees made by this thread while counting.
-    static COUNT: Cell<Option<(usize, usize)>> = const { Cell::new(None) };
-}
-
-fn note(alloc: bool) {
-    // `try_with`: the allocator also runs while thread-locals are torn down.
-    let _ = COUNT.try_with(|c| {
-        if let Some((a, f)) = c.get() {
-            c.set(Some(if alloc { (a + 1, f) } else { (a, f + 1) }));
-        }
-    });
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note(true);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        note(false);
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+#[path = "common/counting_alloc.rs"]
+mod counting_alloc;
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn taking_and_installing_a_prepared_policy_neither_allocates_nor_frees_on_the_control_thread() {
@@ -62,7 +36,7 @@ fn taking_and_installing_a_prepared_policy_neither_allocates_nor_frees_on_the_co
             .unwrap();
         let deadline = Instant::now() + Duration::from_secs(60);
         // Counted from the polling on: what the control loop does each tick.
-        COUNT.with(|c| c.set(Some((0, 0))));
+        counting_alloc::start();
         let prepared = loop {
             if let Some(p) = worker.try_take() {
                 break p;
@@ -73,7 +47,7 @@ fn taking_and_installing_a_prepared_policy_neither_allocates_nor_frees_on_the_co
         let new = prepared.controller.expect("the shipped policy loads");
         let old = controller.replace_policy(new);
         worker.retire(old);
-        let counted = COUNT.with(|c| c.replace(None)).unwrap();
+        let counted = counting_alloc::stop();
         if round > 0 {
             assert_eq!(counted, (0, 0), "allocations, frees in round {round}");
         }
