@@ -7,8 +7,8 @@ Fixtures:
 
 - ``domain_id``: a ROS_DOMAIN_ID of this test's own, held with a file lock, so parallel tests
   (pytest-xdist workers, concurrent pytest runs on the machine) never hear each other's nodes.
-- ``rust_binaries``: builds Rust binaries and examples once per session (``cargo build``) and
-  gives their paths.
+- ``rust_binaries``: builds the workspace's binaries and examples once per session (one
+  ``cargo build --workspace``, see ``tests/cargo_artifacts.py``) and gives their paths.
 - ``probe``: an rclpy node on the test's domain, with helpers to wait on the ROS graph, collect
   messages and call services.
 - ``rust_node``: starts a Rust node binary on the test's domain (ROS_DISTRO=jazzy), waits until
@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import fcntl
 import itertools
-import json
 import os
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -45,6 +45,10 @@ import rclpy.executors
 import rclpy.node
 
 REPO = Path(__file__).resolve().parents[2]
+
+sys.path.insert(0, str(REPO / "tests"))
+import cargo_artifacts  # tests/, shared with training/tests
+
 DOMAIN_MAX = 101
 
 _LOCK_DIR = Path(os.environ.get("FTC_TEST_LOCK_DIR", tempfile.gettempdir()))
@@ -112,45 +116,14 @@ class Target:
 
 
 class RustBinaries:
-    """Builds cargo targets (once per session) and returns their executables."""
-
-    def __init__(self) -> None:
-        self._built: dict[Target, Path] = {}
+    """The workspace's executables, all built by one cargo command on first use
+    (``tests/cargo_artifacts.py``: the same features as ``cargo test --workspace``)."""
 
     def path(self, target: Target) -> Path:
-        if target not in self._built:
-            self._built[target] = self._build(target)
-        return self._built[target]
-
-    @staticmethod
-    def _build(target: Target) -> Path:
-        cargo = os.environ.get("CARGO", "cargo")
-        cmd = [cargo, "build", "-p", target.package, f"--{target.kind}", target.name]
-        cmd += ["--message-format=json-render-diagnostics"]
-        if os.environ.get("FTC_CARGO_PROFILE", "dev") == "release":
-            cmd.append("--release")
-        proc = subprocess.run(
-            cmd, cwd=REPO, capture_output=True, text=True, timeout=1800, check=False
-        )
-        if proc.returncode != 0:
-            pytest.fail(
-                f"`{' '.join(cmd)}` failed:\n{proc.stderr[-4000:]}", pytrace=False
-            )
-        for line in proc.stdout.splitlines():
-            try:
-                msg = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            if (
-                msg.get("reason") == "compiler-artifact"
-                and msg.get("executable")
-                and msg["target"]["name"] == target.name
-                and target.kind in msg["target"]["kind"]
-            ):
-                return Path(msg["executable"])
-        pytest.fail(
-            f"`{' '.join(cmd)}` built no executable named {target.name}", pytrace=False
-        )
+        try:
+            return cargo_artifacts.executable(target.package, target.name, target.kind)
+        except cargo_artifacts.CargoBuildError as e:
+            pytest.fail(str(e), pytrace=False)
 
 
 @pytest.fixture(scope="session")

@@ -1,10 +1,10 @@
 """PPO pieces: GAE by hand, the ONNX export round trip and its contract, a smoke run."""
 
 import json
-import os
 import subprocess
 from pathlib import Path
 
+import cargo_artifacts
 import numpy as np
 import onnx
 import onnxruntime as ort
@@ -98,11 +98,8 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def ftc_binary() -> Path:
-    """The `ftc` CLI, built like the ROS tests build their binaries (FTC_CARGO_PROFILE)."""
-    release = os.environ.get("FTC_CARGO_PROFILE", "dev") == "release"
-    cmd = ["cargo", "build", "-p", "ftc-cli", "--bin", "ftc"] + (["--release"] if release else [])
-    subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, timeout=1800)
-    return REPO / "target" / ("release" if release else "debug") / "ftc"
+    """The `ftc` CLI, built with the workspace like the ROS tests build their binaries."""
+    return cargo_artifacts.executable("ftc-cli", "ftc")
 
 
 def test_a_smoke_policy_passes_the_rust_runtime_checks(tmp_path):
