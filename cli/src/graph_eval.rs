@@ -3,7 +3,7 @@
 //! The simulator (`panda_sim`, lockstep) and the controller node
 //! (`ik_baseline` or `ppo_policy`) run as separate processes on a DDS
 //! domain of their own; the launcher runs every episode on the same nodes,
-//! one after the other, each started with `reset_episode` (a fresh scene,
+//! one after the other, each started with `reset_episode` (an exact reset,
 //! so each is the in-process episode of its scenario and seed). Episode `i`
 //! of every scenario gets the seed the in-process evaluation gives it
 //! (`derive_seed(seed, i)`), so `--compare` can run both and check that

@@ -147,20 +147,10 @@ impl DrawerEnv {
         &self.plan
     }
 
-    /// [`reset`](Self::reset) in a freshly built scene (about 1 ms): the
-    /// episode is bit for bit the one a new `DrawerEnv` gives for `seed`,
-    /// whatever ran before. A reset in place after an episode with contacts
-    /// is not (rapier keeps contact and solver caches across a reset), so
-    /// whoever must reproduce `ftc episode` / `ftc eval` episodes after
-    /// earlier ones (the simulator node between episodes) resets this way.
-    pub fn reset_fresh(&mut self, seed: u64) -> Result<()> {
-        self.scene = PandaScene::new(&self.cfg)?;
-        self.reset(seed);
-        Ok(())
-    }
-
     /// Starts a new episode: arm at the default pose plus uniform noise (from
     /// `seed`), drawer closed, targets at the start pose, faults from the plan.
+    /// In place and exact: the episode is bit for bit the one a new
+    /// `DrawerEnv` gives for `seed`, whatever ran before.
     pub fn reset(&mut self, seed: u64) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let r = &self.cfg.robot;

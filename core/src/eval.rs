@@ -127,27 +127,27 @@ pub fn evaluate_counts(
         .collect();
     let outcomes: Vec<EpisodeOutcome> = jobs
         .into_par_iter()
-        .map_init(make, |controller, (k, i)| -> Result<EpisodeOutcome> {
-            let controller = controller
-                .as_mut()
-                .map_err(|e| crate::CoreError::InvalidValue {
+        .map_init(
+            || (make(), DrawerEnv::new(Arc::clone(cfg))),
+            |(controller, env), (k, i)| -> Result<EpisodeOutcome> {
+                let worker_error = |e: &crate::CoreError| crate::CoreError::InvalidValue {
                     field: "evaluation worker".into(),
                     value: String::new(),
                     reason: e.to_string(),
-                })?;
-            // A fresh scene per episode (~1 ms against ~50 ms of episode):
-            // an in-place reset after an episode with contacts does not give
-            // the bit-identical episode a fresh scene gives, so a reused
-            // scene would make the outcomes depend on how the jobs were split
-            // over the cores. Fresh, every episode is the one `ftc episode`
-            // and `ftc launch` run for the same scenario and seed.
-            let mut env = DrawerEnv::new(Arc::clone(cfg))?;
-            env.set_fault_plan(FaultPlan::Scenario(plan[k].0.clone()));
-            let s = derive_seed(seed, i as u64);
-            env.reset(s);
-            let stats = run_episode(&mut env, controller.as_mut(), oracle);
-            Ok(EpisodeOutcome::from_stats(s, &stats))
-        })
+                };
+                let controller = controller.as_mut().map_err(|e| worker_error(e))?;
+                // One scene per worker, reset in place: resets are exact, so an
+                // episode depends only on its scenario and seed (not on the split
+                // of the jobs over the cores) and is the one `ftc episode` and
+                // `ftc launch` run.
+                let env = env.as_mut().map_err(|e| worker_error(e))?;
+                env.set_fault_plan(FaultPlan::Scenario(plan[k].0.clone()));
+                let s = derive_seed(seed, i as u64);
+                env.reset(s);
+                let stats = run_episode(env, controller.as_mut(), oracle);
+                Ok(EpisodeOutcome::from_stats(s, &stats))
+            },
+        )
         .collect::<Result<_>>()?;
     let mut outcomes = outcomes.into_iter();
     Ok(plan

@@ -50,12 +50,13 @@ fn different_seeds_start_differently() {
     assert_ne!(o1, o2);
 }
 
-/// `reset_fresh` after an episode that grasped and opened the drawer (so
-/// with contacts, which an in-place reset does not fully forget) gives the
-/// episode a new environment gives: what the simulator node relies on to
-/// reproduce `ftc eval` episode after episode.
+/// An in-place reset after an episode that grasped and opened the drawer
+/// gives the episode a new environment gives. Regression: rapier's contact
+/// graph and BVH survived a reset that only moved the joints back, and the
+/// next episode differed in the last bits (the simulator node then rebuilt
+/// its scene per episode to reproduce `ftc eval`).
 #[test]
-fn fresh_reset_after_a_contact_episode_is_a_new_environment() {
+fn in_place_reset_after_a_contact_episode_is_a_new_environment() {
     use ftc_core::controller::{run_episode, IkBaseline, IkBaselineConfig, IkMode};
     use std::sync::Arc;
     let cfg = Arc::new(ftc_core::config::TaskConfig::shipped().unwrap());
@@ -71,7 +72,7 @@ fn fresh_reset_after_a_contact_episode_is_a_new_environment() {
     used.reset(5);
     let first = run_episode(&mut used, &mut ik(), false);
     assert!(first.success, "the warm-up episode must touch the handle");
-    used.reset_fresh(9).unwrap();
+    used.reset(9);
     let again = run_episode(&mut used, &mut ik(), false);
     let mut fresh = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
     fresh.reset(9);
@@ -79,4 +80,8 @@ fn fresh_reset_after_a_contact_episode_is_a_new_environment() {
     assert_eq!(again.success, want.success);
     assert_eq!(again.completion_time_s, want.completion_time_s);
     assert_eq!(again.peak_ee_speed_mps, want.peak_ee_speed_mps);
+    let (mut oa, mut ow) = ([0.0; OBS_DIM], [0.0; OBS_DIM]);
+    used.observe(&mut oa);
+    fresh.observe(&mut ow);
+    assert_eq!(oa, ow, "the last observations differ");
 }

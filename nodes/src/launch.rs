@@ -181,9 +181,8 @@ pub struct LaunchOptions {
     /// Whether to draw the live status line (only ever on a terminal).
     pub live_status: bool,
     /// Episodes to run after the first (`scenario`, `seed`), one after the
-    /// other on the same nodes, each started by `reset_episode` (the
-    /// simulator builds a fresh scene, so each is the in-process episode of
-    /// its scenario and seed).
+    /// other on the same nodes, each started by `reset_episode` (resets are
+    /// exact, so each is the in-process episode of its scenario and seed).
     pub next_episodes: Vec<EpisodeSpec>,
     /// Record the run into this rosbag2 bag directory (the `ftc_recorder`
     /// node, started first); `None`: no recording.

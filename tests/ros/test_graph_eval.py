@@ -2,7 +2,7 @@
 
 ``ftc eval --graph --compare`` starts ``panda_sim`` (lockstep) and the controller node as separate
 processes on the test's own domain, runs every episode on those nodes one after the other (each
-started with ``reset_episode``, which rebuilds the scene), then runs the same scenarios and seeds
+started with ``reset_episode``, an exact reset), then runs the same scenarios and seeds
 in-process and exits non-zero unless every episode has the same outcome and completion time.
 The JSON it writes holds the per-episode outcomes over the graph; the test checks them too.
 """

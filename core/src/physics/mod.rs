@@ -6,6 +6,8 @@
 mod builder;
 pub mod convert;
 mod scene;
+mod snapshot;
 
 pub use builder::{BuildOptions, BuiltJoint, BuiltRobot, CollisionClass, LinkBody};
 pub use scene::{ContactReport, PandaScene, SceneState, NUM_JOINTS};
+pub use snapshot::WorldSnapshot;

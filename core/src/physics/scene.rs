@@ -6,6 +6,7 @@ use rapier3d::prelude::*;
 
 use super::builder::{build_urdf, BuildOptions, CollisionClass, LinkBody};
 use super::convert::{from_pose, from_vec, to_vec};
+use super::snapshot::WorldSnapshot;
 use crate::config::TaskConfig;
 use crate::driver::{Actuation, JointLimits};
 use crate::error::{CoreError, Result};
@@ -68,6 +69,8 @@ pub struct ContactReport {
 /// The arm, the cabinet and the drawer in one rapier world.
 pub struct PandaScene {
     world: PhysicsWorld,
+    /// The world as built (arm at the default pose): every reset starts from it.
+    pristine: WorldSnapshot,
     joints: [JointSlot; NUM_JOINTS],
     drawer: JointSlot,
     hand: LinkBody,
@@ -260,6 +263,7 @@ impl PandaScene {
             left_finger: arm.link(&r.left_finger_link, &robot_path)?,
             right_finger: arm.link(&r.right_finger_link, &robot_path)?,
             drawer_link: drawer_lb,
+            pristine: WorldSnapshot::take(&world),
             world,
             joints,
             drawer,
@@ -287,8 +291,12 @@ impl PandaScene {
     }
 
     /// Teleports the arm to `q` (7 rad + 2 m) and the drawer to `drawer` (m),
-    /// all at rest. In place: no world rebuild.
+    /// all at rest, in the world as it was built: the state rapier keeps
+    /// between steps (contact graph, BVH, islands) is restored from a
+    /// snapshot, so what follows equals a new scene's run bit for bit. In
+    /// place: no URDF parsing, no world rebuild.
     pub fn reset(&mut self, q: &[f64; NUM_JOINTS], drawer: f64) {
+        self.pristine.restore(&mut self.world);
         let targets = q
             .iter()
             .copied()

@@ -398,14 +398,9 @@ impl PandaSim {
     }
 
     fn start_episode(&mut self, seed: u64) {
-        // A fresh scene, so that the episode is the in-process one of the
-        // same seed (`ftc episode`, `ftc eval`) whatever ran before.
-        if let Err(e) = self.env.reset_fresh(seed) {
-            // The task built a scene at start; rebuilding it cannot fail
-            // but for memory. Reset in place rather than stop.
-            log::error!("rebuilding the scene failed ({e}); resetting in place");
-            self.env.reset(seed);
-        }
+        // An exact reset: the episode is the in-process one of the same seed
+        // (`ftc episode`, `ftc eval`) whatever ran before.
+        self.env.reset(seed);
         self.scenario.clone_from(&self.next_scenario);
         self.latest = None;
         self.last_command_at = None;
