@@ -19,9 +19,6 @@ use crate::error::{PolicyError, Result};
 /// The contract version this crate reads (`contract_version` in the metadata).
 pub const CONTRACT_VERSION: &str = "ftc-policy/1";
 
-/// Prefix of a task version string (`training/ftc_py`'s `task_version_of`).
-pub const TASK_VERSION_PREFIX: &str = "task-fnv1a64:";
-
 /// The observation terms of ftc-core's 23-value observation, in order, with
 /// their sizes (the names are the trainer's `obs_layout` term names).
 pub const OBS_TERMS: [(&str, usize); 5] = [
@@ -42,31 +39,11 @@ const _: () = {
     assert!(n == OBS_DIM, "OBS_TERMS must cover the observation");
 };
 
-/// 64-bit FNV-1a (offset basis 0xcbf29ce484222325, prime 0x100000001b3).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// The task version of a task file's bytes: `"task-fnv1a64:"` + 16 lower-case
-/// hex digits of their FNV-1a-64, exactly as `training/ftc_py` computes it
-/// for the policy's `task_version` (any edit of the file, comments included,
-/// changes it).
-pub fn task_version(task_file_bytes: &[u8]) -> String {
-    format!("{TASK_VERSION_PREFIX}{:016x}", fnv1a64(task_file_bytes))
-}
-
-/// [`task_version`] of the file at `path`.
+/// The version of the task file at `path` ([`ftc_core::task::task_version`]:
+/// the parsed task config and both URDFs, so comments do not count), as the
+/// trainer stamps it into a policy's `task_version`.
 pub fn task_version_of_file(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| PolicyError::TaskFile {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Ok(task_version(&bytes))
+    Ok(ftc_core::task::task_version_of_file(path)?)
 }
 
 /// One term of the observation layout, as the trainer describes it.
@@ -106,7 +83,7 @@ pub struct PolicyContract {
     pub file: PathBuf,
     /// `contract_version` (`ftc-policy/1`).
     pub contract_version: String,
-    /// `task_version`: see [`task_version`].
+    /// `task_version`: see [`task_version_of_file`].
     pub task_version: String,
     /// `obs_dim`.
     pub obs_dim: usize,
@@ -467,15 +444,6 @@ mod tests {
     fn check(entries: Vec<(String, String)>) -> Result<()> {
         let cfg = TaskConfig::shipped().unwrap();
         PolicyContract::from_metadata(Path::new("p.onnx"), entries)?.check_against(&cfg, "task-v")
-    }
-
-    #[test]
-    fn fnv1a64_matches_the_reference_vectors() {
-        // From the FNV reference test suite.
-        assert_eq!(fnv1a64(b""), 0xcbf29ce484222325);
-        assert_eq!(fnv1a64(b"a"), 0xaf63dc4c8601ec8c);
-        assert_eq!(fnv1a64(b"foobar"), 0x85944171f73967e8);
-        assert_eq!(task_version(b"a"), "task-fnv1a64:af63dc4c8601ec8c");
     }
 
     #[test]

@@ -256,17 +256,9 @@ pub enum PolicyError {
         value: f32,
     },
 
-    /// The task file whose version a policy is checked against could not be read.
-    #[error("task file {path}: cannot read it: {source}")]
-    TaskFile {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-
-    /// ftc-core could not build the task's observation model (URDFs, frames).
-    #[error("building the observation model: {0}")]
+    /// ftc-core could not load the task (its file, its URDFs: for the task
+    /// version or the observation model).
+    #[error("loading the task: {0}")]
     Core(#[from] ftc_core::CoreError),
 
     // ---------------------------------------------------------- at run time

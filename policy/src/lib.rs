@@ -32,9 +32,9 @@ mod error;
 mod onnx_policy;
 
 pub use contract::{
-    fnv1a64, task_version, task_version_of_file, ObsLayout, ObsTerm, PolicyContract,
-    CONTRACT_VERSION, OBS_TERMS, TASK_VERSION_PREFIX,
+    task_version_of_file, ObsLayout, ObsTerm, PolicyContract, CONTRACT_VERSION, OBS_TERMS,
 };
 pub use controller::{PolicyController, StepOutcome};
 pub use error::{PolicyError, Result};
+pub use ftc_core::task::{task_version, TASK_VERSION_PREFIX};
 pub use onnx_policy::{OnnxPolicy, PROBE_TOLERANCE};

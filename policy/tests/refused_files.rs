@@ -157,7 +157,8 @@ fn fixture_against_the_shipped_task_version() {
     let task_file = ftc_core::assets::asset("task.yaml");
     let cfg = TaskConfig::from_file(&task_file).unwrap();
     let v = ftc_policy::task_version_of_file(&task_file).unwrap();
-    assert!(v.starts_with("task-fnv1a64:") && v.len() == 13 + 16, "{v}");
+    let prefix = ftc_policy::TASK_VERSION_PREFIX;
+    assert!(v.starts_with(prefix) && v.len() == prefix.len() + 16, "{v}");
     let e = OnnxPolicy::load(fixture("valid.onnx"), &cfg, &v).unwrap_err();
     assert!(matches!(e, PolicyError::TaskVersion { .. }), "{e}");
 }

@@ -9,13 +9,6 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 
 
-def fnv1a64(data: bytes) -> int:
-    h = 0xCBF29CE484222325
-    for b in data:
-        h = ((h ^ b) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
 def test_step_shapes_and_dtypes():
     n = 4
     env = ftc_env.VecEnv(n, seed=3, faults="paper", reward="paper")
@@ -75,10 +68,29 @@ def test_constants_and_task_version():
     assert abs(info["control_dt_s"] - 1 / 60) < 1e-12 and info["episode_steps"] == 500
     assert info["action_scale"] == 7.5 and info["obs_clip"] == 5.0 and info["obs_velocity_scale"] == 0.1
     assert len(info["joint_lower"]) == len(info["joint_upper"]) == 9
-    expected = f"task-fnv1a64:{fnv1a64((REPO / 'assets' / 'task.yaml').read_bytes()):016x}"
-    assert info["task_version"] == ftc_env.task_version() == expected
-    assert ftc_env.VecEnv(1).info()["task_version"] == expected
-    assert ftc_env.task_info(reward="grasp")["reward_variant"] == "grasp"
+    version = info["task_version"]
+    prefix = "task-model-fnv1a64:"
+    assert version.startswith(prefix) and len(version) == len(prefix) + 16
+    int(version[len(prefix):], 16)
+    assert ftc_env.task_version() == version
+    assert ftc_env.VecEnv(1).info()["task_version"] == version
+    grasp = ftc_env.task_info(reward="grasp")
+    assert grasp["reward_variant"] == "grasp" and grasp["task_version"] == version
+
+
+def test_task_version_follows_the_model_not_the_file_bytes(tmp_path):
+    """A comment keeps the version; a changed drive gain changes it (ftc-core hashes the parsed
+    task and both URDFs)."""
+    for f in ("panda.urdf", "cabinet.urdf"):
+        (tmp_path / f).write_bytes((REPO / "assets" / f).read_bytes())
+    text = (REPO / "assets" / "task.yaml").read_text()
+    commented = tmp_path / "task.yaml"
+    commented.write_text("# a note that changes nothing\n" + text)
+    assert ftc_env.task_version(commented) == ftc_env.task_version()
+    assert "action_scale: 7.5" in text
+    edited = tmp_path / "edited.yaml"
+    edited.write_text(text.replace("action_scale: 7.5", "action_scale: 5.0"))
+    assert ftc_env.task_version(edited) != ftc_env.task_version()
 
 
 def test_bad_arguments_are_refused():

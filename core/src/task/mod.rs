@@ -8,9 +8,11 @@ mod observation;
 mod observation_model;
 mod reward;
 mod stats;
+mod version;
 
 pub use action::{apply_action, ACTION_DIM};
 pub use observation::{build_observation, TaskFrames, OBS_DIM};
 pub use observation_model::ObservationModel;
 pub use reward::{compute_reward, is_grasping, RewardTerms};
 pub use stats::EpisodeStats;
+pub use version::{fnv1a64, task_version, task_version_of_file, TASK_VERSION_PREFIX};

@@ -40,33 +40,15 @@ const TERM_NAMES: [&str; REWARD_TERMS] = [
     "total",
 ];
 
-/// Version prefix of [`task_version_of`]'s string.
-const TASK_VERSION_PREFIX: &str = "task-fnv1a64:";
-
 fn py_err(e: CoreError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// 64-bit FNV-1a of `bytes` (offset basis 0xcbf29ce484222325, prime
-/// 0x100000001b3): a simple, stable, dependency-free hash that any language
-/// can recompute in a few lines.
-fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// The task-definition version: `"task-fnv1a64:"` + 16 lower-case hex digits
-/// of the FNV-1a-64 hash of the task file's bytes exactly as stored
-/// (`assets/task.yaml`). Any edit of the file, comments included, changes it.
+/// The task version of the task file at `path` (ftc-core's
+/// `task::task_version_of_file`: the parsed task and both URDFs, so comments
+/// do not count; the reward and the success rule are not part of it).
 fn task_version_of(path: &std::path::Path) -> PyResult<String> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        PyValueError::new_err(format!("cannot read task file {}: {e}", path.display()))
-    })?;
-    Ok(format!("{TASK_VERSION_PREFIX}{:016x}", fnv1a64(&bytes)))
+    ftc_core::task::task_version_of_file(path).map_err(py_err)
 }
 
 fn task_path(task: Option<PathBuf>) -> PathBuf {
@@ -167,7 +149,7 @@ fn task_info<'py>(
 }
 
 /// The task version string of a task file (default `assets/task.yaml`):
-/// `"task-fnv1a64:"` + the 16-hex-digit FNV-1a-64 of its bytes.
+/// `"task-model-fnv1a64:"` + 16 hex digits (see `task_version_of`).
 #[pyfunction]
 #[pyo3(signature = (task = None))]
 fn task_version(task: Option<PathBuf>) -> PyResult<String> {
@@ -403,6 +385,6 @@ fn ftc_env(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PRIVILEGED_DIM", PRIVILEGED_FEATURES)?;
     m.add("REWARD_TERMS", TERM_NAMES.to_vec())?;
     m.add("PAPER_SCENARIOS", PAPER_SCENARIOS.to_vec())?;
-    m.add("TASK_VERSION_PREFIX", TASK_VERSION_PREFIX)?;
+    m.add("TASK_VERSION_PREFIX", ftc_core::task::TASK_VERSION_PREFIX)?;
     Ok(())
 }
