@@ -109,7 +109,8 @@ class Args:
     checkpoint_every: int = 25
     """iterations between numbered checkpoints (latest.pt is written every 5)"""
     best_window: int = 256
-    """best.pt: best success rate over at least this many most recent training episodes"""
+    """best.pt: over at least this many most recent training episodes, the best success rate, ties broken
+    by the grasp fraction, then by the faster completion (a saturated success rate alone kept an early iterate)"""
     resume: str = ""
     """checkpoint to resume from (continues its counters; env episodes restart)"""
     init_from: str = ""
@@ -368,7 +369,13 @@ class RosBridge:
             from std_msgs.msg import String
 
             self.msg_type, self.typed = String, False
-        self.pub = self.node.create_publisher(self.msg_type, args.ros_progress_topic, 10)
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+        # Latched: a dashboard (or test) that joins late still gets the latest progress.
+        latched = QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )
+        self.pub = self.node.create_publisher(self.msg_type, args.ros_progress_topic, latched)
         try:
             from ftc_interfaces.srv import SwapPolicy
 
@@ -399,6 +406,14 @@ class RosBridge:
         self.log.info(f"swap_policy({path}): {getattr(r, 'success', None)} {getattr(r, 'message', 'timed out')}")
 
     def close(self) -> None:
+        # A run may end within a second of its first progress: let a subscriber that is still
+        # being discovered match (2 s at most) and acknowledge the latest progress before exit.
+        deadline = time.monotonic() + 2.0
+        while self.pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            self.rclpy.spin_once(self.node, timeout_sec=0.05)
+        from rclpy.duration import Duration
+
+        self.pub.wait_for_all_acked(Duration(seconds=2))
         self.node.destroy_node()
         self.rclpy.shutdown()
 
@@ -482,6 +497,17 @@ def episode_summary(eps: list[dict]) -> dict[str, float]:
 
 
 # ----------------------------------------------------------------------------- training
+
+
+def best_key(window: dict) -> list[float]:
+    """What makes a window of episodes better than another, compared in order: success rate, fraction of the
+    successes opened by a true grasp, shorter mean completion time (NaN, i.e. no success, counts lowest)."""
+    grasp, t = window["episode/grasp_fraction"], window["episode/completion_time_s"]
+    return [
+        window["episode/success_rate"],
+        -1.0 if math.isnan(grasp) else grasp,
+        -math.inf if math.isnan(t) else -t,
+    ]
 
 
 def save_checkpoint(path: Path, agent, optimizer, ret_scaler, state: dict, args: Args, info: dict) -> None:
@@ -688,8 +714,10 @@ def train(args: Args) -> dict:
             ros.publish(row)
         ws = win["episode/success_rate"]
         n_win = sum(e["env"].size for e in window)
-        if n_win >= args.best_window and not math.isnan(ws) and ws > state["best_success"]:
-            state["best_success"] = ws
+        key = best_key(win)
+        best = state.setdefault("best_key", [state["best_success"], -1.0, -math.inf])  # older checkpoints
+        if n_win >= args.best_window and not math.isnan(ws) and key > best:
+            state["best_success"], state["best_key"] = ws, key
             save_checkpoint(best_path, agent, optimizer, ret_scaler, state, args, info)
             if ros is not None:
                 p = run / "best.onnx"

@@ -1,7 +1,10 @@
 """Harness for ROS 2 integration tests of the Rust nodes, with rclpy as the independent client.
 
 The fixtures are registered by ``conftest.py``; test modules import the helper types from here
-(``from ros_harness import Probe, RustNodeLauncher, Target``).
+(``from ros_harness import Probe, RustNodeLauncher, Target``). Beside it: ``ros_graph.py`` (the
+ftc graph's binaries and topics, and observers of them), ``ros_interfaces.py`` (the
+``ftc_interfaces`` types, skipping a module without them) and ``policy_files.py`` (policy files
+for ``ppo_policy``).
 
 Fixtures:
 
@@ -10,10 +13,14 @@ Fixtures:
 - ``rust_binaries``: builds the workspace's binaries and examples once per session (one
   ``cargo build --workspace``, see ``tests/cargo_artifacts.py``) and gives their paths.
 - ``probe``: an rclpy node on the test's domain, with helpers to wait on the ROS graph, collect
-  messages and call services.
+  messages, publish to a matched subscriber, call services and get and set parameters.
 - ``rust_node``: starts a Rust node binary on the test's domain (ROS_DISTRO=jazzy), waits until
   it appears in the graph (bounded, failing with its stderr), and stops it at the end of the test
   (SIGTERM, then SIGKILL).
+
+Helpers: ``ros_env`` (the environment of a process on the test's domain), ``ros_args``
+(``--ros-args -p`` overrides), ``run_in_repo`` (a command run to its end in the repository),
+``parameter_value`` (a ROS parameter value of a Python value).
 
 Needs the Python venv with the ROS 2 Jazzy wheels (rclpy) active; the ``ftc_interfaces`` types
 need ``scripts/build-interfaces.sh <venv>`` first (tests that need them skip otherwise).
@@ -43,6 +50,8 @@ import rclpy
 import rclpy.context
 import rclpy.executors
 import rclpy.node
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -100,6 +109,56 @@ def domain_id() -> Iterator[int]:
         yield lease.domain
     finally:
         lease.release()
+
+
+# ---------------------------------------------------------------------------------------------
+# Processes of the test: environment, arguments, parameter values
+
+
+def ros_env(domain: int) -> dict[str, str]:
+    """This process's environment for a ROS 2 process on ``domain`` (ROS_DISTRO=jazzy, which the
+    ros2-client nodes need)."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_DISTRO="jazzy")
+
+
+def ros_args(*params: str) -> list[str]:
+    """The command-line overrides ``--ros-args -p name:=value ...`` of ``params``
+    (``"name:=value"`` each); no arguments at all for none."""
+    if not params:
+        return []
+    args = ["--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    return args
+
+
+def run_in_repo(
+    cmd: list[str], *, timeout: float, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
+    """Runs ``cmd`` in the repository to its end (bounded by ``timeout`` s), capturing its
+    output as text; the exit code is the caller's to check."""
+    return subprocess.run(
+        cmd,
+        cwd=REPO,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def parameter_value(value: bool | float | str) -> ParameterValue:
+    """A ROS parameter value of the Python value's type (bool, integer, double or string)."""
+    if isinstance(value, bool):
+        return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    if isinstance(value, int):
+        return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    if isinstance(value, float):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    if isinstance(value, str):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    raise TypeError(f"no ROS parameter type for {value!r}")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -206,16 +265,35 @@ class Probe:
         finally:
             self.node.destroy_subscription(sub)
 
+    def publisher(
+        self, msg_type: Any, topic: str, qos: Any = 10, timeout: float = 10.0
+    ) -> Any:
+        """A publisher on ``topic`` that a subscriber has matched; fails the test if none
+        does within ``timeout`` s."""
+        pub = self.node.create_publisher(msg_type, topic, qos)
+        if not self.spin_until(lambda: pub.get_subscription_count() > 0, timeout):
+            self.node.destroy_publisher(pub)
+            pytest.fail(f"no subscriber of {topic} within {timeout} s", pytrace=False)
+        return pub
+
+    def client(self, srv_type: Any, service: str, timeout: float = 15.0) -> Any:
+        """A client of ``service``, once the service is available; fails the test if it is
+        not within ``timeout`` s. For several calls on one client (``call`` makes one per
+        call)."""
+        client = self.node.create_client(srv_type, service)
+        if not self.spin_until(client.service_is_ready, timeout):
+            self.node.destroy_client(client)
+            pytest.fail(
+                f"service {service} not available within {timeout} s", pytrace=False
+            )
+        return client
+
     def call(
         self, srv_type: Any, service: str, request: Any, timeout: float = 10.0
     ) -> Any:
         """Calls ``service`` and returns the response; fails the test on timeout."""
-        client = self.node.create_client(srv_type, service)
+        client = self.client(srv_type, service, timeout)
         try:
-            if not self.spin_until(client.service_is_ready, timeout):
-                pytest.fail(
-                    f"service {service} not available within {timeout} s", pytrace=False
-                )
             future = client.call_async(request)
             if not self.spin_until(future.done, timeout):
                 pytest.fail(
@@ -225,6 +303,32 @@ class Probe:
             return future.result()
         finally:
             self.node.destroy_client(client)
+
+    def set_parameter(
+        self,
+        node: str,
+        name: str,
+        value: bool | float | str | ParameterValue,
+        timeout: float = 10.0,
+    ) -> Any:
+        """Sets parameter ``name`` of ``node`` (``"ftc/renamed"``: with its namespace) through
+        its ``set_parameters`` service, as ``ros2 param set`` does; the SetParametersResult.
+        ``value``: a ParameterValue, or a Python value (see ``parameter_value``)."""
+        if not isinstance(value, ParameterValue):
+            value = parameter_value(value)
+        req = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
+        resp = self.call(SetParameters, f"/{node}/set_parameters", req, timeout)
+        assert len(resp.results) == 1, resp
+        return resp.results[0]
+
+    def get_parameter(
+        self, node: str, name: str, timeout: float = 10.0
+    ) -> ParameterValue:
+        """Parameter ``name`` of ``node``, through its ``get_parameters`` service."""
+        req = GetParameters.Request(names=[name])
+        resp = self.call(GetParameters, f"/{node}/get_parameters", req, timeout)
+        assert len(resp.values) == 1, resp
+        return resp.values[0]
 
 
 @pytest.fixture
@@ -261,6 +365,12 @@ class RustProcess:
 
     def alive(self) -> bool:
         return self.popen.poll() is None
+
+    def assert_running(self) -> None:
+        """Fails the test, with the command and its stderr, unless the process is alive and
+        has not panicked."""
+        assert self.alive(), self.describe()
+        assert "panicked" not in self.stderr(), self.describe()
 
     def stop(self, timeout: float = 10.0) -> int:
         """SIGTERM, then SIGKILL after ``timeout``; returns the exit code."""
@@ -301,10 +411,7 @@ class RustNodeLauncher:
         timeout: float = 20.0,
     ) -> RustProcess:
         exe = self.binaries.path(target)
-        full_env = dict(os.environ)
-        full_env.update(
-            {"ROS_DOMAIN_ID": str(self.probe.domain), "ROS_DISTRO": "jazzy"}
-        )
+        full_env = ros_env(self.probe.domain)
         full_env.setdefault("RUST_LOG", "warn")
         full_env.setdefault("RUST_BACKTRACE", "1")
         if env:

@@ -20,22 +20,20 @@ from __future__ import annotations
 
 import time
 
-import pytest
+import ros_interfaces  # noqa: F401 - skips this module without ftc_interfaces
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.qos import qos_profile_sensor_data
-from ros_harness import Probe, RustBinaries, RustNodeLauncher, RustProcess, Target
+from ros_graph import (
+    IK,
+    SIM,
+    Diagnostics,
+    EpisodeStatuses,
+    Topic,
+    stamp_ns,
+    status_values,
+)
+from ros_harness import Probe, RustBinaries, RustNodeLauncher, RustProcess, ros_args
 from sensor_msgs.msg import JointState
 
-try:
-    from ftc_interfaces.msg import EpisodeStatus
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
-IK = Target("ftc-nodes", "ik_baseline")
 RATE_HZ = 10.0
 WATCHDOG_S = 0.5
 # The controller that re-solves from the measured state: it moves the arm from wherever it is.
@@ -44,21 +42,16 @@ COMMANDS_STATUS = "panda_sim: commands"
 
 
 def start_sim(rust_node: RustNodeLauncher) -> RustProcess:
-    params = [
+    args = ros_args(
         "stepping_mode:=realtime",
         f"control_rate_hz:={RATE_HZ}",
         f"watchdog_timeout_s:={WATCHDOG_S}",
-    ]
-    args = ["--ros-args"]
-    for p in params:
-        args += ["-p", p]
+    )
     return rust_node(SIM, "panda_sim", args=args)
 
 
 def start_ik(rust_node: RustNodeLauncher, wait: bool = True) -> RustProcess:
-    return rust_node(
-        IK, "ik_baseline", args=["--ros-args", "-p", f"mode:={MODE}"], wait=wait
-    )
+    return rust_node(IK, "ik_baseline", args=ros_args(f"mode:={MODE}"), wait=wait)
 
 
 class Watch:
@@ -66,44 +59,25 @@ class Watch:
 
     def __init__(self, probe: Probe) -> None:
         self.probe = probe
-        self.statuses: list = []
-        self.joints: list = []
-        self.diagnostics: list = []
-        node = probe.node
-        node.create_subscription(
-            EpisodeStatus,
-            "/panda_sim/episode_status",
-            self.statuses.append,
-            qos_profile_sensor_data,
-        )
-        node.create_subscription(
-            JointState, "/joint_states", self.joints.append, qos_profile_sensor_data
-        )
-        node.create_subscription(
-            DiagnosticArray,
-            "/diagnostics",
-            self.diagnostics.append,
-            qos_profile_sensor_data,
-        )
+        self.statuses = EpisodeStatuses(probe)
+        self.joints = Topic(probe, JointState, "/joint_states")
+        self.diagnostics = Diagnostics(probe)
 
     @property
     def last(self):
-        return self.statuses[-1] if self.statuses else None
+        return self.statuses.last
 
     def received(self) -> int:
         """Commands the simulator accepted, as its latest /diagnostics says (-1: none yet)."""
-        for array in reversed(self.diagnostics):
-            for s in array.status:
-                if s.name == COMMANDS_STATUS:
-                    return int({kv.key: kv.value for kv in s.values}["received"])
-        return -1
+        s = self.diagnostics.status(COMMANDS_STATUS)
+        return -1 if s is None else int(status_values(s)["received"])
 
     def targets(self, array: DiagnosticArray) -> list[float]:
         """The drivers' targets of the seven arm joints in one /diagnostics message (rad)."""
         out = []
         for s in array.status:
             if s.name.startswith("panda_sim: panda_joint"):
-                text = {kv.key: kv.value for kv in s.values}["target"]  # "0.1234 rad"
+                text = status_values(s)["target"]  # "0.1234 rad"
                 out.append(float(text.split()[0]))
         return out
 
@@ -120,10 +94,6 @@ class Watch:
             max(m.position[j] for m in window) - min(m.position[j] for m in window)
             for j in range(7)
         )
-
-
-def stamp_ns(msg) -> int:
-    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
 
 def wait_commanding(probe: Probe, watch: Watch, timeout: float) -> bool:
@@ -221,8 +191,7 @@ def test_the_controller_waits_for_a_killed_simulator_and_resumes_when_it_is_back
     # Without a simulator the controller neither crashes nor exits.
     probe.spin_for(3.0)
     assert len(watch.joints) <= n + 1, "/joint_states after the simulator was killed"
-    assert ik.alive(), ik.describe()
-    assert "panicked" not in ik.stderr(), ik.describe()
+    ik.assert_running()
 
     # A new simulator (a fresh episode) gets commands from the same controller process.
     watch.diagnostics.clear()

@@ -10,17 +10,14 @@ The JSON it writes holds the per-episode outcomes over the graph; the test check
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 from pathlib import Path
 
 import pytest
-from ros_harness import REPO, RustBinaries, Target
+from ros_graph import FTC, IK, POLICY, SIM
+from ros_harness import RustBinaries, ros_env, run_in_repo
 
-FTC = Target("ftc-cli", "ftc")
 # The binaries `ftc eval --graph` starts, found beside `ftc`.
-NODES = [Target("ftc-nodes", "panda_sim"), Target("ftc-nodes", "ik_baseline")]
-NODES.append(Target("ftc-nodes", "ppo_policy"))
+NODES = [SIM, IK, POLICY]
 
 
 @pytest.mark.parametrize(
@@ -42,17 +39,12 @@ def test_graph_episodes_are_the_in_process_ones(
     ftc = rust_binaries.path(FTC)
     out = tmp_path / "graph.json"
     episodes = 3
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_DISTRO="jazzy")
-    proc = subprocess.run(
+    proc = run_in_repo(
         [str(ftc), "eval", "--graph", "--compare", "--controller", controller]
         + ["--scenarios", scenarios, "--episodes", str(episodes), "--seed", "3"]
         + ["--json", str(out)],
-        cwd=REPO,
-        env=env,
-        capture_output=True,
-        text=True,
+        env=ros_env(domain_id),
         timeout=600,
-        check=False,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "agreement:" in proc.stdout, proc.stdout

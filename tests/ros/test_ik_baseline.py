@@ -14,132 +14,63 @@ Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
 
 from __future__ import annotations
 
-import functools
-import re
-import subprocess
 import time
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.qos import qos_profile_sensor_data
-from ros_harness import REPO, Probe, RustBinaries, RustNodeLauncher, Target
+import ros_interfaces  # noqa: F401 - skips this module without ftc_interfaces
+from diagnostic_msgs.msg import DiagnosticStatus
+from ros_graph import (
+    COMMANDS,
+    EPISODE_STEPS,
+    EPISODE_TIMEOUT_S,
+    FTC,
+    IK,
+    Diagnostics,
+    EpisodeStatuses,
+    Topic,
+    in_process,
+    start_graph,
+    value,
+)
+from ros_harness import Probe, RustBinaries, RustNodeLauncher, RustProcess, ros_args
 from std_msgs.msg import Float64MultiArray
 
-try:
-    from ftc_interfaces.msg import EpisodeStatus
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
-IK = Target("ftc-nodes", "ik_baseline")
-FTC = Target("ftc-cli", "ftc")
 MODES = ["ik", "ik-closed-loop", "ik-fault-aware", "ik-fault-aware-oracle"]
 SCENARIOS = ["no_fault", "permanent"]
 SEED = 0
-EPISODE_STEPS = 500  # assets/task.yaml timing.episode_steps
-DT = 1.0 / 60.0
-# Wall-clock bound of one lockstep episode (debug builds included).
-EPISODE_TIMEOUT_S = 180.0
-
-
-@functools.cache
-def in_process(ftc: str, controller: str, scenario: str, seed: int) -> float | None:
-    """Completion time of ``ftc episode`` (in-process), or None if the drawer did not open."""
-    proc = subprocess.run(
-        [ftc, "episode", "--controller", controller, "--scenario", scenario]
-        + ["--seed", str(seed)],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
-    assert proc.returncode in (0, 1), proc.stderr
-    if proc.returncode == 1:
-        assert "NOT opened" in proc.stdout, proc.stdout
-        return None
-    m = re.search(r"OPENED at t = ([0-9.]+) s", proc.stdout)
-    assert m, proc.stdout
-    return float(m.group(1))
 
 
 class Watch:
     """Best-effort observers of the graph's episode status, commands and diagnostics."""
 
     def __init__(self, probe: Probe) -> None:
-        self.probe = probe
-        self.statuses: list = []
-        self.commands = 0
-        self.bad_commands: list = []
-        self.diagnostics: list = []
-        node = probe.node
-        node.create_subscription(
-            EpisodeStatus,
-            "/panda_sim/episode_status",
-            self.statuses.append,
-            qos_profile_sensor_data,
+        self.statuses = EpisodeStatuses(probe)
+        self.commands = Topic(
+            probe, Float64MultiArray, COMMANDS, keep=lambda m: list(m.data)
         )
-        node.create_subscription(
-            Float64MultiArray,
-            "/panda_sim/commands",
-            self._command,
-            qos_profile_sensor_data,
-        )
-        node.create_subscription(
-            DiagnosticArray,
-            "/diagnostics",
-            self.diagnostics.append,
-            qos_profile_sensor_data,
-        )
-
-    def _command(self, msg: Float64MultiArray) -> None:
-        self.commands += 1
-        if len(msg.data) != 9:
-            self.bad_commands.append(list(msg.data))
+        self.diagnostics = Diagnostics(probe)
 
     @property
     def last(self):
-        return self.statuses[-1] if self.statuses else None
+        return self.statuses.last
 
-    def ended(self) -> bool:
-        s = self.last
-        return s is not None and (s.success or s.step >= EPISODE_STEPS)
-
-    def status(self, name: str) -> DiagnosticStatus | None:
-        """The latest /diagnostics status called ``name``."""
-        for array in reversed(self.diagnostics):
-            for s in array.status:
-                if s.name == name:
-                    return s
-        return None
+    def bad_commands(self) -> list[list[float]]:
+        """The commands that were not nine values."""
+        return [c for c in self.commands if len(c) != 9]
 
 
-def value(status: DiagnosticStatus, key: str) -> str:
-    return next(kv.value for kv in status.values if kv.key == key)
-
-
-def start_graph(
+def ik_graph(
     rust_node: RustNodeLauncher, mode: str, scenario: str, seed: int = SEED
-):
-    """The controller first (it listens when the simulator publishes its first state)."""
-    ik = rust_node(IK, "ik_baseline", args=["--ros-args", "-p", f"mode:={mode}"])
-    sim = rust_node(
-        SIM,
-        "panda_sim",
-        args=[
-            "--ros-args",
-            "-p",
-            "stepping_mode:=lockstep",
-            "-p",
-            f"scenario:={scenario}",
-            "-p",
-            f"seed:={seed}",
-        ],
+) -> tuple[RustProcess, RustProcess]:
+    """ik_baseline in ``mode`` and panda_sim in lockstep on ``scenario`` and ``seed``."""
+    return start_graph(
+        rust_node,
+        IK,
+        [f"mode:={mode}"],
+        stepping="lockstep",
+        scenario=scenario,
+        seed=seed,
     )
-    return ik, sim
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
@@ -153,8 +84,8 @@ def test_a_full_lockstep_episode_matches_the_in_process_run(
 ) -> None:
     ftc = str(rust_binaries.path(FTC))
     watch = Watch(probe)
-    ik, sim = start_graph(rust_node, mode, scenario)
-    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), (
+    ik, sim = ik_graph(rust_node, mode, scenario)
+    assert probe.spin_until(watch.statuses.ended, EPISODE_TIMEOUT_S), (
         f"the episode did not end within {EPISODE_TIMEOUT_S} s; last status "
         f"{watch.last}; {sim.describe()}\n{ik.describe()}"
     )
@@ -163,7 +94,7 @@ def test_a_full_lockstep_episode_matches_the_in_process_run(
     # of both nodes catch up.
     probe.spin_until(
         lambda: (
-            (c := watch.status("ik_baseline: controller")) is not None
+            (c := watch.diagnostics.status("ik_baseline: controller")) is not None
             and int(value(c, "commands_sent")) >= min(last.step, EPISODE_STEPS)
         ),
         5.0,
@@ -171,7 +102,7 @@ def test_a_full_lockstep_episode_matches_the_in_process_run(
 
     # Commands flowed every step: lockstep takes one step per command, the controller sent one
     # per step and none was dropped or refused.
-    controller = watch.status("ik_baseline: controller")
+    controller = watch.diagnostics.status("ik_baseline: controller")
     assert controller is not None, "no /diagnostics from ik_baseline"
     assert value(controller, "mode") == mode
     sent = int(value(controller, "commands_sent"))
@@ -182,13 +113,14 @@ def test_a_full_lockstep_episode_matches_the_in_process_run(
     # Every joint state was answered with the episode status of its own step (step and time
     # exactly as in-process).
     assert value(controller, "unmatched_status") == "0", controller
-    commands = watch.status("panda_sim: commands")
+    commands = watch.diagnostics.status("panda_sim: commands")
     assert commands is not None, "no /diagnostics from panda_sim"
     assert int(value(commands, "rejected")) == 0, commands
     assert int(value(commands, "received")) >= end_step, commands
-    assert not watch.bad_commands, watch.bad_commands[:3]
+    bad_commands = watch.bad_commands()
+    assert not bad_commands, bad_commands[:3]
     # Best effort may lose a few samples, never most.
-    assert watch.commands >= 0.5 * end_step, (watch.commands, end_step)
+    assert len(watch.commands) >= 0.5 * end_step, (len(watch.commands), end_step)
     steps = [s.step for s in watch.statuses if s.episode == last.episode]
     assert steps == sorted(steps), "episode steps went backwards"
 
@@ -210,19 +142,19 @@ def test_the_fault_aware_mode_names_the_stuck_joint_on_diagnostics(
     probe: Probe, rust_node: RustNodeLauncher
 ) -> None:
     watch = Watch(probe)
-    ik, _sim = start_graph(rust_node, "ik-fault-aware", "permanent")
+    ik, _sim = ik_graph(rust_node, "ik-fault-aware", "permanent")
     started = time.monotonic()
 
     def named() -> bool:
-        s = watch.status("ik_baseline: fault detector")
+        s = watch.diagnostics.status("ik_baseline: fault detector")
         return s is not None and value(s, "failed_joints") == "panda_joint3"
 
     assert probe.spin_until(named, 30.0), (
-        f"ik_baseline did not name panda_joint3 within 30 s: {watch.status('ik_baseline: fault detector')}; "
+        f"ik_baseline did not name panda_joint3 within 30 s: {watch.diagnostics.status('ik_baseline: fault detector')}; "
         f"{ik.describe()}"
     )
     took = time.monotonic() - started
-    s = watch.status("ik_baseline: fault detector")
+    s = watch.diagnostics.status("ik_baseline: fault detector")
     assert s.level == DiagnosticStatus.WARN
     assert "panda_joint3" in s.message and "detected" in s.message, s.message
     assert value(s, "detected_at_step").startswith("panda_joint3@"), s
@@ -235,10 +167,10 @@ def test_a_healthy_arm_has_no_joint_declared_failed(
     probe: Probe, rust_node: RustNodeLauncher
 ) -> None:
     watch = Watch(probe)
-    start_graph(rust_node, "ik-fault-aware", "no_fault")
-    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), watch.last
+    ik_graph(rust_node, "ik-fault-aware", "no_fault")
+    assert probe.spin_until(watch.statuses.ended, EPISODE_TIMEOUT_S), watch.last
     probe.spin_for(1.0)
-    s = watch.status("ik_baseline: fault detector")
+    s = watch.diagnostics.status("ik_baseline: fault detector")
     assert s is not None
     assert s.level == DiagnosticStatus.OK, s.message
     assert value(s, "failed_joints") == "none"
@@ -247,9 +179,7 @@ def test_a_healthy_arm_has_no_joint_declared_failed(
 def test_a_bad_mode_is_refused_at_start_with_a_reason(
     rust_node: RustNodeLauncher,
 ) -> None:
-    proc = rust_node(
-        IK, "ik_baseline", args=["--ros-args", "-p", "mode:=ik-magic"], wait=False
-    )
+    proc = rust_node(IK, "ik_baseline", args=ros_args("mode:=ik-magic"), wait=False)
     assert proc.popen.wait(timeout=30) == 2
     err = proc.stderr()
     assert "ik-magic" in err and "ik-fault-aware" in err, err

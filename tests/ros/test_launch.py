@@ -18,23 +18,11 @@ import time
 from pathlib import Path
 
 import pytest
-from rclpy.qos import qos_profile_sensor_data
-from ros_harness import REPO, Probe, RustBinaries, Target
+import ros_interfaces  # noqa: F401 - skips this module without ftc_interfaces
+from ros_graph import FTC, IK, POLICY, SIM, EpisodeStatuses, in_process
+from ros_harness import REPO, Probe, RustBinaries, ros_env, run_in_repo
 
-try:
-    from ftc_interfaces.msg import EpisodeStatus
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-FTC = Target("ftc-cli", "ftc")
-NODES = [
-    Target("ftc-nodes", "panda_sim"),
-    Target("ftc-nodes", "ik_baseline"),
-    Target("ftc-nodes", "ppo_policy"),
-]
+NODES = [SIM, IK, POLICY]
 GRAPH_NODES = ["panda_sim", "ik_baseline", "ppo_policy", "ftc_launch"]
 SHIPPED_POLICY = "policies/default.onnx"
 TIMEOUT_S = 240.0
@@ -50,8 +38,7 @@ def ftc(rust_binaries: RustBinaries) -> tuple[str, Path]:
 
 
 def env_for(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env.update({"ROS_DISTRO": "jazzy", "ROS_DOMAIN_ID": str(domain)})
+    env = ros_env(domain)
     env.setdefault("RUST_LOG", "warn")
     return env
 
@@ -117,15 +104,7 @@ def test_launch_exits_with_the_outcome_and_leaves_nothing_behind(
     exe, bin_dir = ftc
     args = launch_args(exe, bin_dir, probe.domain, "--controller", controller)
     args += ["--scenario", scenario, "--seed", "0", "--stepping", "lockstep"]
-    proc = subprocess.run(
-        args,
-        cwd=REPO,
-        env=env_for(probe.domain),
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT_S,
-        check=False,
-    )
+    proc = run_in_repo(args, env=env_for(probe.domain), timeout=TIMEOUT_S)
     assert proc.returncode == code, f"stdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
     assert words in proc.stdout, proc.stdout
     assert f"domain {probe.domain}" in proc.stdout, proc.stdout
@@ -134,39 +113,19 @@ def test_launch_exits_with_the_outcome_and_leaves_nothing_behind(
     print(f"{controller} / {scenario}: {proc.stdout.strip()}")
     if controller.endswith(".onnx"):
         # The graph's outcome is the in-process one for the same seed.
-        ref = subprocess.run(
-            [
-                exe,
-                "episode",
-                "--controller",
-                controller,
-                "--scenario",
-                scenario,
-                "--seed",
-                "0",
-            ],
-            cwd=REPO,
-            capture_output=True,
-            text=True,
-            timeout=TIMEOUT_S,
-            check=False,
-        )
-        assert ref.returncode == code, ref.stdout + ref.stderr
-        want = re.search(r"OPENED at t = ([0-9.]+) s", ref.stdout)
+        want = in_process(exe, controller, scenario, 0)
+        assert (want is not None) == (code == 0), (want, code)
         got = re.search(r"OPENED at t = ([0-9.]+) s", proc.stdout)
-        assert want and got and want.group(1) == got.group(1), (ref.stdout, proc.stdout)
+        assert want is not None and got and float(got.group(1)) == want, (
+            want,
+            proc.stdout,
+        )
     assert_all_gone(probe, child_pids(proc.stderr))
 
 
 def test_ctrl_c_stops_the_graph_cleanly(probe: Probe, ftc) -> None:
     exe, bin_dir = ftc
-    statuses: list = []
-    probe.node.create_subscription(
-        EpisodeStatus,
-        "/panda_sim/episode_status",
-        statuses.append,
-        qos_profile_sensor_data,
-    )
+    statuses = EpisodeStatuses(probe)
     # Realtime: 8.3 s of episode, time enough to interrupt it.
     args = launch_args(exe, bin_dir, probe.domain, "--controller", "ik-closed-loop")
     args += ["--scenario", "no_fault", "--stepping", "realtime"]
@@ -204,15 +163,7 @@ def test_errors_exit_2_with_a_reason(probe: Probe, ftc, tmp_path: Path) -> None:
     env = env_for(probe.domain)
 
     def run(*a: str) -> subprocess.CompletedProcess[str]:
-        return subprocess.run(
-            [exe, *a],
-            cwd=REPO,
-            env=env,
-            capture_output=True,
-            text=True,
-            timeout=60,
-            check=False,
-        )
+        return run_in_repo([exe, *a], env=env, timeout=60)
 
     empty = tmp_path / "no-binaries"
     empty.mkdir()
@@ -233,16 +184,11 @@ def test_errors_exit_2_with_a_reason(probe: Probe, ftc, tmp_path: Path) -> None:
 
 def in_process_outcome(exe: str, controller: str) -> str:
     """``OPENED`` or ``NOT opened``: ``ftc episode`` with panda_joint3 stuck, seed 0."""
-    p = subprocess.run(
-        [exe, "episode", "--controller", controller, "--scenario", "permanent"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=TIMEOUT_S,
-        check=False,
+    return (
+        "NOT opened"
+        if in_process(exe, controller, "permanent", 0) is None
+        else "OPENED"
     )
-    assert p.returncode in (0, 1), p.stderr
-    return "OPENED" if p.returncode == 0 else "NOT opened"
 
 
 def test_the_demo_runs_four_acts_over_the_graph(ftc) -> None:
@@ -250,14 +196,8 @@ def test_the_demo_runs_four_acts_over_the_graph(ftc) -> None:
     env = dict(os.environ)
     env.pop("ROS_DOMAIN_ID", None)
     env["ROS_DISTRO"] = "jazzy"
-    proc = subprocess.run(
-        [exe, "demo", "--bin-dir", str(bin_dir)],
-        cwd=REPO,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=3 * TIMEOUT_S,
-        check=False,
+    proc = run_in_repo(
+        [exe, "demo", "--bin-dir", str(bin_dir)], env=env, timeout=3 * TIMEOUT_S
     )
     assert proc.returncode == 0, f"stdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
     outcomes = re.findall(r"→ drawer (OPENED|NOT opened)", proc.stdout)

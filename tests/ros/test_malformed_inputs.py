@@ -39,27 +39,23 @@ import time
 from pathlib import Path
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
-from ros_harness import REPO, Probe, RustNodeLauncher, RustProcess, Target
+from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_graph import (
+    COMMANDS,
+    JOINTS,
+    SIM,
+    Diagnostics,
+    EpisodeStatuses,
+    Topic,
+    status_values,
+)
+from ros_harness import REPO, Probe, RustNodeLauncher, RustProcess, ros_args
+from ros_interfaces import InjectFault, LoadScenario
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-try:
-    from ftc_interfaces.msg import EpisodeStatus
-    from ftc_interfaces.srv import InjectFault, LoadScenario
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
 NODE = "panda_sim"
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
-    "panda_finger_joint1",
-    "panda_finger_joint2",
-]
 # Position limits of assets/panda.urdf (rad; fingers in m), for the clamping check.
 LOWER = [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973, 0.0, 0.0]
 UPPER = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973, 0.04, 0.04]
@@ -72,55 +68,32 @@ BATCH_TIMEOUT_S = 30.0
 COMMANDS_STATUS = "panda_sim: commands"
 
 
-def start(rust_node: RustNodeLauncher) -> RustProcess:
-    return rust_node(SIM, NODE, args=["--ros-args", "-p", "watchdog_timeout_s:=5.0"])
+@pytest.fixture
+def sim(probe: Probe, rust_node: RustNodeLauncher) -> tuple[RustProcess, Observer]:
+    """panda_sim (realtime, 60 Hz, watchdog 5 s), and an Observer that has heard it."""
+    proc = rust_node(SIM, NODE, args=ros_args("watchdog_timeout_s:=5.0"))
+    return proc, Observer(probe)
 
 
 class Observer:
     """Best-effort views of /joint_states, /diagnostics and the episode status."""
 
     def __init__(self, probe: Probe) -> None:
-        self.probe = probe
-        self.joints: list = []
-        self.diagnostics: list = []
-        self.statuses: list = []
-        node = probe.node
-        self.joint_sub = node.create_subscription(
-            JointState, "/joint_states", self._joint, qos_profile_sensor_data
-        )
-        node.create_subscription(
-            DiagnosticArray,
-            "/diagnostics",
-            self.diagnostics.append,
-            qos_profile_sensor_data,
-        )
-        node.create_subscription(
-            EpisodeStatus,
-            "/panda_sim/episode_status",
-            self.statuses.append,
-            qos_profile_sensor_data,
-        )
+        # Bounded over a long campaign: the latest joint states suffice.
+        self.joints = Topic(probe, JointState, "/joint_states", bound=2000)
+        self.diagnostics = Diagnostics(probe)
+        self.statuses = EpisodeStatuses(probe)
         assert probe.spin_until(lambda: bool(self.joints), 15.0), "no /joint_states"
 
-    def _joint(self, msg: JointState) -> None:
-        # Keep memory bounded over a long campaign: the latest ones suffice.
-        self.joints.append(msg)
-        if len(self.joints) > 2000:
-            del self.joints[:1000]
-
     def command_status(self) -> DiagnosticStatus | None:
-        for array in reversed(self.diagnostics[-50:]):
-            for s in array.status:
-                if s.name == COMMANDS_STATUS:
-                    return s
-        return None
+        return self.diagnostics.status(COMMANDS_STATUS, recent=50)
 
     def command_counts(self) -> tuple[int, int]:
         """(received, rejected) as the latest /diagnostics says."""
         s = self.command_status()
         if s is None:
             return (-1, -1)
-        values = {kv.key: kv.value for kv in s.values}
+        values = status_values(s)
         return int(values["received"]), int(values["rejected"])
 
 
@@ -137,16 +110,9 @@ def call_all(probe: Probe, client, requests: list) -> list:
     return responses
 
 
-def client_of(probe: Probe, srv_type, name: str):
-    client = probe.node.create_client(srv_type, name)
-    assert probe.spin_until(client.service_is_ready, 15.0), f"{name} not available"
-    return client
-
-
 def assert_still_serving(probe: Probe, proc: RustProcess, seen: Observer) -> None:
     """Alive, no panic, /joint_states flowing; a valid command, fault and scenario work."""
-    assert proc.alive(), proc.describe()
-    assert "panicked" not in proc.stderr(), proc.describe()
+    proc.assert_running()
     n = len(seen.joints)
     assert probe.spin_until(lambda: len(seen.joints) > n + 10, 10.0), (
         "/joint_states stopped"
@@ -157,8 +123,7 @@ def assert_still_serving(probe: Probe, proc: RustProcess, seen: Observer) -> Non
     q0 = list(seen.joints[-1].position)
     target = [min(max(v, lo), hi) for v, lo, hi in zip(q0, LOWER, UPPER)]
     target[0] = q0[0] + (0.3 if q0[0] < 2.0 else -0.3)
-    pub = probe.node.create_publisher(Float64MultiArray, "/panda_sim/commands", 10)
-    assert probe.spin_until(lambda: pub.get_subscription_count() > 0, 10.0)
+    pub = probe.publisher(Float64MultiArray, COMMANDS)
 
     def moved() -> bool:
         pub.publish(Float64MultiArray(data=target))
@@ -181,7 +146,7 @@ def assert_still_serving(probe: Probe, proc: RustProcess, seen: Observer) -> Non
         LoadScenario.Request(scenario="permanent"),
     )
     assert ok.success, ok.message
-    assert proc.alive() and "panicked" not in proc.stderr(), proc.describe()
+    proc.assert_running()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -214,14 +179,12 @@ def malformed_commands(rng: random.Random, n: int) -> list[tuple[list[float], st
 
 
 def test_malformed_commands_are_refused_counted_and_the_sim_lives_on(
-    probe: Probe, rust_node: RustNodeLauncher
+    probe: Probe, sim: tuple[RustProcess, Observer]
 ) -> None:
-    proc = start(rust_node)
-    seen = Observer(probe)
+    proc, seen = sim
     # Reliable with room for a batch; the node reads at most 64 per pass.
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    pub = probe.node.create_publisher(Float64MultiArray, "/panda_sim/commands", qos)
-    assert probe.spin_until(lambda: pub.get_subscription_count() > 0, 10.0)
+    pub = probe.publisher(Float64MultiArray, COMMANDS, qos)
     assert probe.spin_until(lambda: seen.command_counts()[1] == 0, 10.0)
 
     rng = random.Random(7)
@@ -388,11 +351,10 @@ def malformed_fault_requests(
 
 
 def test_malformed_fault_requests_are_refused_with_the_reason(
-    probe: Probe, rust_node: RustNodeLauncher
+    probe: Probe, sim: tuple[RustProcess, Observer]
 ) -> None:
-    proc = start(rust_node)
-    seen = Observer(probe)
-    client = client_of(probe, InjectFault, f"/{NODE}/inject_fault")
+    proc, seen = sim
+    client = probe.client(InjectFault, f"/{NODE}/inject_fault")
     campaign = malformed_fault_requests(random.Random(11), N)
     started = time.monotonic()
     responses = call_all(probe, client, [req for req, _, _ in campaign])
@@ -428,6 +390,13 @@ def test_malformed_fault_requests_are_refused_with_the_reason(
 # Scenario files
 
 VALID_FAULT = "  - joint: panda_joint3\n    model: {model}\n    schedule: {schedule}\n"
+
+
+def one_fault(name: str, model: str = "locked", schedule: str = "always") -> bytes:
+    """A scenario file (``name`` its first line) with one fault of panda_joint3."""
+    return (
+        name + "faults:\n" + VALID_FAULT.format(model=model, schedule=schedule)
+    ).encode()
 
 
 def bad_scenario(rng: random.Random, i: int) -> bytes:
@@ -490,9 +459,7 @@ def bad_scenario(rng: random.Random, i: int) -> bytes:
                 random_text(rng).replace("\n", " ") or "''",
             ]
         )
-        return (
-            name + "faults:\n" + VALID_FAULT.format(model=model, schedule="always")
-        ).encode()
+        return one_fault(name, model=model)
     if kind == 8:
         schedule = rng.choice(
             [
@@ -503,9 +470,7 @@ def bad_scenario(rng: random.Random, i: int) -> bytes:
                 "{ window: { start: 1, end: 4294967296 } }",
             ]
         )
-        return (
-            name + "faults:\n" + VALID_FAULT.format(model="locked", schedule=schedule)
-        ).encode()
+        return one_fault(name, schedule=schedule)
     if kind == 9:  # non-finite or out-of-range parameters
         model = rng.choice(
             [
@@ -518,9 +483,7 @@ def bad_scenario(rng: random.Random, i: int) -> bytes:
                 "{ stuck_at: 1e999 }",
             ]
         )
-        return (
-            name + "faults:\n" + VALID_FAULT.format(model=model, schedule="always")
-        ).encode()
+        return one_fault(name, model=model)
     if kind == 10:  # empty windows, bad dwell bounds
         end = rng.randrange(0, 600)
         schedule = rng.choice(
@@ -531,9 +494,7 @@ def bad_scenario(rng: random.Random, i: int) -> bytes:
                 "{ intermittent_dwell: { min_on: 1, max_on: 5, min_off: 3, max_off: 2 } }",
             ]
         )
-        return (
-            name + "faults:\n" + VALID_FAULT.format(model="locked", schedule=schedule)
-        ).encode()
+        return one_fault(name, schedule=schedule)
     if kind == 11:  # the same joint twice
         f = VALID_FAULT.format(model="limp", schedule="always")
         return (name + "faults:\n" + f + f).encode()
@@ -568,11 +529,10 @@ def mutant(rng: random.Random, base: bytes) -> bytes:
 
 
 def test_malformed_scenario_files_are_refused_naming_the_file(
-    probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
+    probe: Probe, sim: tuple[RustProcess, Observer], tmp_path: Path
 ) -> None:
-    proc = start(rust_node)
-    seen = Observer(probe)
-    client = client_of(probe, LoadScenario, f"/{NODE}/load_scenario")
+    proc, seen = sim
+    client = probe.client(LoadScenario, f"/{NODE}/load_scenario")
     rng = random.Random(13)
     folder = tmp_path / "scenarios"
     folder.mkdir()

@@ -48,7 +48,6 @@ Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import json
 import random
@@ -61,39 +60,24 @@ from pathlib import Path
 
 import onnx
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from google.protobuf.message import DecodeError
 from onnx import TensorProto, helper, numpy_helper
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
-from rclpy.qos import (
-    DurabilityPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-    qos_profile_sensor_data,
+from policy_files import FIXTURES, SHIPPED, TASK_VERSION, sha256
+from ros_graph import (
+    ACTIVE_POLICY,
+    COMMANDS,
+    LATCHED,
+    POLICY,
+    Diagnostics,
+    EpisodeStatuses,
+    Topic,
+    start_graph,
 )
-from ros_harness import REPO, Probe, RustNodeLauncher, RustProcess, Target
+from ros_harness import Probe, RustNodeLauncher
+from ros_interfaces import ActivePolicy, SwapPolicy
 from std_msgs.msg import Float64MultiArray
 
-try:
-    from ftc_interfaces.msg import ActivePolicy, EpisodeStatus
-    from ftc_interfaces.srv import SwapPolicy
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
-POLICY = Target("ftc-nodes", "ppo_policy")
 NODE = "ppo_policy"
-SHIPPED = REPO / "policies" / "default.onnx"
-FIXTURES = REPO / "policy" / "tests" / "fixtures"
-LATCHED = QoSProfile(
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
 # Requests waiting for an answer at a time: below the loader's queue (8).
 IN_FLIGHT = 6
 # Generous bound for the oldest waiting request to be answered on a loaded machine.
@@ -114,23 +98,6 @@ REQUIRED_KEYS = [
     "control_period_s",
     "trained_with",
 ]
-
-
-def fnv1a64(data: bytes) -> int:
-    h = 0xCBF29CE484222325
-    for b in data:
-        h ^= b
-        h = (h * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
-TASK_VERSION = (
-    f"task-fnv1a64:{fnv1a64((REPO / 'assets' / 'task.yaml').read_bytes()):016x}"
-)
-
-
-def sha256(path: Path) -> str:
-    return "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -598,48 +565,17 @@ class Watch:
     /diagnostics."""
 
     def __init__(self, probe: Probe) -> None:
-        self.command_times: list[float] = []
-        self.active: list = []
-        self.statuses: list = []
-        self.diagnostics: list = []
-        node = probe.node
-        node.create_subscription(
-            Float64MultiArray,
-            "/panda_sim/commands",
-            lambda _m: self.command_times.append(time.monotonic()),
-            qos_profile_sensor_data,
+        self.command_times = Topic(
+            probe, Float64MultiArray, COMMANDS, keep=lambda _m: time.monotonic()
         )
-        node.create_subscription(
-            ActivePolicy, "/ppo_policy/active_policy", self.active.append, LATCHED
-        )
-        node.create_subscription(
-            EpisodeStatus,
-            "/panda_sim/episode_status",
-            self._status,
-            qos_profile_sensor_data,
-        )
-        node.create_subscription(
-            DiagnosticArray, "/diagnostics", self._diagnostics, qos_profile_sensor_data
-        )
+        self.active = Topic(probe, ActivePolicy, ACTIVE_POLICY, LATCHED)
         self.held_by_watchdog = 0
+        self.statuses = EpisodeStatuses(probe, keep=self._status, bound=200)
+        self.diagnostics = Diagnostics(probe, bound=200)
 
-    def _status(self, msg) -> None:
+    def _status(self, msg):
         self.held_by_watchdog += bool(msg.held_by_watchdog)
-        self.statuses.append(msg)
-        if len(self.statuses) > 200:
-            del self.statuses[:100]
-
-    def _diagnostics(self, msg) -> None:
-        self.diagnostics.append(msg)
-        if len(self.diagnostics) > 200:
-            del self.diagnostics[:100]
-
-    def value(self, status: str, key: str) -> str | None:
-        for array in reversed(self.diagnostics):
-            for s in array.status:
-                if s.name == status:
-                    return next((kv.value for kv in s.values if kv.key == key), None)
-        return None
+        return msg
 
     def windows(self, start: float, end: float) -> list[int]:
         """Commands received in each ``WINDOW_S`` window of [start, end)."""
@@ -694,14 +630,6 @@ def call_all(probe: Probe, client, paths: list[str], watch: Watch) -> list:
     return responses
 
 
-def set_policy_path(probe: Probe, path: str):
-    v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=path)
-    req = SetParameters.Request(parameters=[Parameter(name="policy_path", value=v)])
-    return probe.call(
-        SetParameters, f"/{NODE}/set_parameters", req, timeout=30.0
-    ).results[0]
-
-
 REFUSAL = "refused; the running policy continues: "
 
 
@@ -722,11 +650,6 @@ def refusal_problems(
     return None
 
 
-def assert_alive(proc: RustProcess) -> None:
-    assert proc.alive(), proc.describe()
-    assert "panicked" not in proc.stderr(), proc.describe()
-
-
 def test_malformed_policy_files_are_refused_and_the_running_policy_continues(
     probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
 ) -> None:
@@ -739,23 +662,18 @@ def test_malformed_policy_files_are_refused_and_the_running_policy_continues(
     assert len(cases) >= 1000, len(cases)
 
     watch = Watch(probe)
-    # The controller first: it listens when the simulator publishes its first state.
-    policy = rust_node(POLICY, NODE)
-    sim = rust_node(
-        SIM, "panda_sim", args=["--ros-args", "-p", "stepping_mode:=realtime"]
-    )
+    policy, sim = start_graph(rust_node, POLICY, stepping="realtime")
     shipped = sha256(SHIPPED)
     assert probe.spin_until(
         lambda: len(watch.command_times) >= 10 and bool(watch.active), 30.0
     ), f"no commands or active policy: {policy.describe()}"
     assert watch.active[-1].content_hash == shipped, watch.active[-1]
-    client = probe.node.create_client(SwapPolicy, f"/{NODE}/swap_policy")
-    assert probe.spin_until(client.service_is_ready, 15.0), "swap_policy not available"
+    client = probe.client(SwapPolicy, f"/{NODE}/swap_policy")
 
     started = time.monotonic()
     responses = call_all(probe, client, [c.path for c in cases], watch)
     elapsed = time.monotonic() - started
-    assert_alive(policy)
+    policy.assert_running()
 
     # Every one refused with its category's reason, naming the file.
     wrong = []
@@ -795,7 +713,7 @@ def test_malformed_policy_files_are_refused_and_the_running_policy_continues(
         "no_such_file",
     ]:
         case = by_category[cat]
-        r = set_policy_path(probe, case.path)
+        r = probe.set_parameter(NODE, "policy_path", case.path, timeout=30.0)
         problem = refusal_problems(
             case, r.successful, r.reason, "parameter 'policy_path': " + REFUSAL
         )
@@ -810,11 +728,15 @@ def test_malformed_policy_files_are_refused_and_the_running_policy_continues(
     assert min(counts) >= 1, f"a {WINDOW_S} s window without commands: {counts}"
     assert watch.held_by_watchdog == 0, "the simulator's watchdog held the arm"
     assert probe.spin_until(
-        lambda: watch.value(f"{NODE}: policy", "swaps_refused") == str(len(cases)), 10.0
-    ), watch.value(f"{NODE}: policy", "swaps_refused")
-    assert watch.value(f"{NODE}: policy", "swaps") == "0"
-    assert_alive(policy)
-    assert_alive(sim)
+        lambda: (
+            watch.diagnostics.value(f"{NODE}: policy", "swaps_refused")
+            == str(len(cases))
+        ),
+        10.0,
+    ), watch.diagnostics.value(f"{NODE}: policy", "swaps_refused")
+    assert watch.diagnostics.value(f"{NODE}: policy", "swaps") == "0"
+    policy.assert_running()
+    sim.assert_running()
 
     # A valid file is still accepted and becomes active.
     good = tmp_path / "shipped_copy.onnx"
@@ -835,7 +757,7 @@ def test_malformed_policy_files_are_refused_and_the_running_policy_continues(
     ), watch.active[-1]
     n = len(watch.command_times)
     assert probe.spin_until(lambda: len(watch.command_times) > n + 10, 10.0)
-    assert_alive(policy)
+    policy.assert_running()
 
     rate = len(cases) / elapsed
     per_window = sorted(counts)

@@ -15,59 +15,33 @@ import math
 import time
 from pathlib import Path
 
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
-from ros_harness import Probe, RustNodeLauncher, Target
+from rcl_interfaces.srv import ListParameters
+from ros_graph import (
+    COMMANDS,
+    EPISODE_STATUS,
+    JOINTS,
+    SIM,
+    Diagnostics,
+    EpisodeStatuses,
+    Topic,
+    stamp_ns,
+    status_in,
+    status_values,
+)
+from ros_harness import Probe, RustNodeLauncher, ros_args
+from ros_interfaces import EpisodeStatus, InjectFault, LoadScenario, ResetEpisode
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-try:
-    from ftc_interfaces.msg import EpisodeStatus
-    from ftc_interfaces.srv import InjectFault, LoadScenario, ResetEpisode
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
 NODE = "panda_sim"
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
-    "panda_finger_joint1",
-    "panda_finger_joint2",
-]
 # The task's control period: every step advances simulated time by 1/60 s.
 DT_NS = 1e9 / 60.0
 
 
 def start(rust_node: RustNodeLauncher, *params: str):
-    args = ["--ros-args"]
-    for p in params:
-        args += ["-p", p]
-    return rust_node(SIM, NODE, args=args if params else [])
-
-
-def stamp_ns(msg) -> int:
-    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-
-
-class Listener:
-    """Keeps the latest messages of a topic (and all of them, for a test's length)."""
-
-    def __init__(self, probe: Probe, msg_type, topic: str) -> None:
-        self.msgs: list = []
-        self.sub = probe.node.create_subscription(msg_type, topic, self.msgs.append, 10)
-        self.probe = probe
-
-    @property
-    def last(self):
-        return self.msgs[-1] if self.msgs else None
-
-    def wait_matched(self) -> None:
-        assert self.probe.spin_until(lambda: self.sub.get_publisher_count() > 0, 10.0)
+    return rust_node(SIM, NODE, args=ros_args(*params))
 
 
 class Commander:
@@ -75,10 +49,7 @@ class Commander:
 
     def __init__(self, probe: Probe) -> None:
         self.probe = probe
-        self.pub = probe.node.create_publisher(
-            Float64MultiArray, "/panda_sim/commands", 10
-        )
-        assert probe.spin_until(lambda: self.pub.get_subscription_count() > 0, 10.0)
+        self.pub = probe.publisher(Float64MultiArray, COMMANDS)
 
     def send(self, values) -> None:
         self.pub.publish(Float64MultiArray(data=[float(v) for v in values]))
@@ -104,48 +75,6 @@ class Commander:
             if done():
                 return True
         return False
-
-
-def diag_status(diag: DiagnosticArray | None, name: str) -> DiagnosticStatus | None:
-    if diag is None:
-        return None
-    return next((s for s in diag.status if s.name == name), None)
-
-
-def wait_diag(probe: Probe, diags: Listener, name: str, pred, timeout: float = 5.0):
-    """The first status ``name`` on /diagnostics (from now on) for which ``pred`` holds."""
-    start = len(diags.msgs)
-
-    def found():
-        return next(
-            (
-                s
-                for d in diags.msgs[start:]
-                if (s := diag_status(d, name)) is not None and pred(s)
-            ),
-            None,
-        )
-
-    probe.spin_until(lambda: found() is not None, timeout)
-    return found()
-
-
-def set_param(probe: Probe, name: str, value: ParameterValue):
-    req = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
-    return probe.call(SetParameters, f"/{NODE}/set_parameters", req).results[0]
-
-
-def get_param(probe: Probe, name: str) -> ParameterValue:
-    req = GetParameters.Request(names=[name])
-    return probe.call(GetParameters, f"/{NODE}/get_parameters", req).values[0]
-
-
-def double(v: float) -> ParameterValue:
-    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
-
-
-def string(v: str) -> ParameterValue:
-    return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
 
 
 def test_graph_rate_and_messages(probe: Probe, rust_node: RustNodeLauncher) -> None:
@@ -195,7 +124,7 @@ def test_graph_rate_and_messages(probe: Probe, rust_node: RustNodeLauncher) -> N
     assert drawer is not None and list(drawer.name) == ["drawer_top_joint"]
     assert abs(drawer.position[0]) < 0.01
 
-    status = probe.first(EpisodeStatus, "/panda_sim/episode_status")
+    status = probe.first(EpisodeStatus, EPISODE_STATUS)
     assert status is not None
     assert (status.episode, status.scenario, status.seed, status.stepping_mode) == (
         0,
@@ -218,8 +147,8 @@ def test_a_command_moves_the_arm_and_malformed_ones_are_rejected(
     probe: Probe, rust_node: RustNodeLauncher
 ) -> None:
     proc = start(rust_node, "watchdog_timeout_s:=0.5")
-    joints = Listener(probe, JointState, "/joint_states")
-    diags = Listener(probe, DiagnosticArray, "/diagnostics")
+    joints = Topic(probe, JointState, "/joint_states", 10)
+    diags = Diagnostics(probe, 10)
     joints.wait_matched()
     assert probe.spin_until(lambda: joints.last is not None, 5.0)
     q0 = list(joints.last.position)
@@ -233,27 +162,25 @@ def test_a_command_moves_the_arm_and_malformed_ones_are_rejected(
     # Wrong length, then NaN: each refused with a WARN naming the reason; the arm holds the
     # previous targets and the node lives on.
     cmd.send([0.0, 0.0, 0.0])
-    warn = wait_diag(
-        probe, diags, "panda_sim: commands", lambda s: s.level == DiagnosticStatus.WARN
+    warn = diags.wait_for(
+        "panda_sim: commands", lambda s: s.level == DiagnosticStatus.WARN
     )
     assert warn is not None and "got 3" in warn.message, warn
     nan = list(target)
     nan[4] = float("nan")
     cmd.send(nan)
-    warn = wait_diag(
-        probe, diags, "panda_sim: commands", lambda s: "not finite" in s.message
-    )
+    warn = diags.wait_for("panda_sim: commands", lambda s: "not finite" in s.message)
     assert warn is not None and warn.level == DiagnosticStatus.WARN, warn
-    values = {kv.key: kv.value for kv in warn.values}
+    values = status_values(warn)
     assert int(values["rejected"]) == 2 and int(values["received"]) > 2, values
 
     cmd.stream(target, 0.3)
     assert proc.alive()
     q = joints.last.position
     assert abs(q[0] - target[0]) < 0.05 and abs(q[4] - q0[4]) < 0.05, (q, target)
-    n = len(joints.msgs)
+    n = len(joints)
     probe.spin_for(0.3)
-    assert len(joints.msgs) > n, "no /joint_states after the malformed commands"
+    assert len(joints) > n, "no /joint_states after the malformed commands"
 
 
 def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
@@ -262,9 +189,9 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
     # 20 Hz of wall clock for the 60 Hz task: an episode (500 steps) lasts 25 s, so it does not
     # end (and hold the arm) while a loaded machine is still making the first service calls.
     start(rust_node, "watchdog_timeout_s:=0.5", "control_rate_hz:=20.0")
-    joints = Listener(probe, JointState, "/joint_states")
-    diags = Listener(probe, DiagnosticArray, "/diagnostics")
-    statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
+    joints = Topic(probe, JointState, "/joint_states", 10)
+    diags = Diagnostics(probe, 10)
+    statuses = EpisodeStatuses(probe, 10)
     joints.wait_matched()
     req = InjectFault.Request
     for bad, needle in [
@@ -305,21 +232,19 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
     ), (
         q0[0],
         joints.last.position[0],
-        diag_status(diags.last, "panda_sim: commands"),
+        status_in(diags.last, "panda_sim: commands"),
         statuses.last,
     )
     cmd.stream(target, 0.3)  # joint 3 had time to move, were it not locked
     q = joints.last.position
     assert abs(q[2] - q0[2]) < 0.01, (q0[2], q[2])
 
-    err = wait_diag(probe, diags, "panda_sim: panda_joint3", lambda s: True)
+    err = diags.wait_for("panda_sim: panda_joint3", lambda s: True)
     assert err is not None and err.level == DiagnosticStatus.ERROR, err
     assert err.message.startswith("locked at ") and " since t=" in err.message, (
         err.message
     )
-    assert (
-        diag_status(diags.last, "panda_sim: panda_joint1").level == DiagnosticStatus.OK
-    )
+    assert status_in(diags.last, "panda_sim: panda_joint1").level == DiagnosticStatus.OK
     fault = statuses.last.faults[0]
     assert (fault.joint, fault.model, fault.schedule, fault.active) == (
         "panda_joint3",
@@ -330,11 +255,8 @@ def test_an_injected_fault_shows_on_diagnostics_and_stops_its_joint(
 
     cleared = probe.call(Trigger, "/panda_sim/clear_faults", Trigger.Request())
     assert cleared.success, cleared.message
-    ok_again = wait_diag(
-        probe,
-        diags,
-        "panda_sim: panda_joint3",
-        lambda s: s.level == DiagnosticStatus.OK,
+    ok_again = diags.wait_for(
+        "panda_sim: panda_joint3", lambda s: s.level == DiagnosticStatus.OK
     )
     assert ok_again is not None
     assert cmd.stream_until(
@@ -346,9 +268,9 @@ def test_the_watchdog_holds_the_arm_until_commands_resume(
     probe: Probe, rust_node: RustNodeLauncher
 ) -> None:
     start(rust_node, "watchdog_timeout_s:=0.1")
-    joints = Listener(probe, JointState, "/joint_states")
-    statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
-    diags = Listener(probe, DiagnosticArray, "/diagnostics")
+    joints = Topic(probe, JointState, "/joint_states", 10)
+    statuses = EpisodeStatuses(probe, 10)
+    diags = Diagnostics(probe, 10)
     joints.wait_matched()
     assert probe.spin_until(
         lambda: joints.last is not None and statuses.last is not None, 5.0
@@ -360,16 +282,14 @@ def test_the_watchdog_holds_the_arm_until_commands_resume(
     cmd.stream(far, 0.1)
 
     assert probe.spin_until(lambda: statuses.last.held_by_watchdog, 4.0)
-    warn = wait_diag(
-        probe, diags, "panda_sim: commands", lambda s: "watchdog" in s.message
-    )
+    warn = diags.wait_for("panda_sim: commands", lambda s: "watchdog" in s.message)
     assert warn is not None and warn.level == DiagnosticStatus.WARN, warn
     # Every drive holds the position it had when the watchdog tripped (the arm's PD drives,
     # stiffness 80, damping 4, swing about it a little) and does not go on to the target.
     tripped = joints.last.position[0]
-    n = len(joints.msgs)
+    n = len(joints)
     probe.spin_for(1.0)
-    after = [m.position[0] for m in joints.msgs[n:]]
+    after = [m.position[0] for m in joints[n:]]
     assert len(after) > 30
     assert max(abs(q - tripped) for q in after) < 0.25, (
         tripped,
@@ -404,27 +324,27 @@ def test_parameters_get_set_and_apply(
         "watchdog_timeout_s",
     }
     assert wanted <= set(listed.result.names), listed.result.names
-    assert get_param(probe, "control_rate_hz").double_value == 60.0
-    assert get_param(probe, "stepping_mode").string_value == "realtime"
-    assert get_param(probe, "scenario").string_value == "no_fault"
+    assert probe.get_parameter(NODE, "control_rate_hz").double_value == 60.0
+    assert probe.get_parameter(NODE, "stepping_mode").string_value == "realtime"
+    assert probe.get_parameter(NODE, "scenario").string_value == "no_fault"
 
     # The rate applies at once.
-    assert set_param(probe, "control_rate_hz", double(120.0)).successful
+    assert probe.set_parameter(NODE, "control_rate_hz", 120.0).successful
     probe.spin_for(0.2)
     window = 1.5
     fast = probe.collect(JointState, "/joint_states", window)
     assert len(fast) / window >= 90.0, len(fast) / window
     for name, value, needle in [
-        ("control_rate_hz", double(0.0), "[1, 1000]"),
-        ("stepping_mode", string("fast"), "lockstep"),
-        ("scenario", string(" "), "empty"),
+        ("control_rate_hz", 0.0, "[1, 1000]"),
+        ("stepping_mode", "fast", "lockstep"),
+        ("scenario", " ", "empty"),
     ]:
-        result = set_param(probe, name, value)
+        result = probe.set_parameter(NODE, name, value)
         assert not result.successful and needle in result.reason, result.reason
 
     # The scenario applies from the next reset.
-    statuses = Listener(probe, EpisodeStatus, "/panda_sim/episode_status")
-    assert set_param(probe, "scenario", string("permanent")).successful
+    statuses = EpisodeStatuses(probe, 10)
+    assert probe.set_parameter(NODE, "scenario", "permanent").successful
     probe.spin_for(0.3)
     assert statuses.last.scenario == "no_fault" and list(statuses.last.faults) == []
     resp = probe.call(
@@ -510,13 +430,13 @@ def test_lockstep_replays_identically_after_a_reset(
     assert first == second
     moved = max(abs(a - b) for a, b in zip(first[0][0], first[-1][0]))
     assert moved > 0.05, moved
-    status = probe.first(EpisodeStatus, "/panda_sim/episode_status")
+    status = probe.first(EpisodeStatus, EPISODE_STATUS)
     assert (
         status is not None and status.stepping_mode == "lockstep" and status.seed == 7
     )
 
     diag = probe.first(DiagnosticArray, "/diagnostics")
-    cmds = {kv.key: kv.value for kv in diag_status(diag, "panda_sim: commands").values}
+    cmds = status_values(status_in(diag, "panda_sim: commands"))
     print(
         f"lockstep: {steps} steps in {t_first:.2f} s and {t_second:.2f} s through rclpy; "
         f"sense->act p50 {cmds['sense_to_act_p50_ms']} ms, max {cmds['sense_to_act_max_ms']} ms"

@@ -25,54 +25,36 @@ Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import onnx
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
-from rclpy.qos import (
-    DurabilityPolicy,
-    QoSProfile,
-    ReliabilityPolicy,
-    qos_profile_sensor_data,
+from diagnostic_msgs.msg import DiagnosticStatus
+from policy_files import FIXTURES, SHIPPED, TASK_VERSION, sha256
+from ros_graph import (
+    ACTIVE_POLICY,
+    COMMANDS,
+    EPISODE_STATUS,
+    EPISODE_TIMEOUT_S,
+    FTC,
+    JOINTS,
+    LATCHED,
+    POLICY,
+    Diagnostics,
+    EpisodeStatuses,
+    Topic,
+    in_process,
+    start_graph,
+    value,
 )
-from ros_harness import REPO, Probe, RustBinaries, RustNodeLauncher, Target
+from ros_harness import Probe, RustBinaries, RustNodeLauncher, RustProcess, ros_args
+from ros_interfaces import ActivePolicy, EpisodeStatus, SwapPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-try:
-    from ftc_interfaces.msg import ActivePolicy, EpisodeStatus
-    from ftc_interfaces.srv import SwapPolicy
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
-POLICY = Target("ftc-nodes", "ppo_policy")
-FTC = Target("ftc-cli", "ftc")
 NODE = "ppo_policy"
-SHIPPED = REPO / "policies" / "default.onnx"
-FIXTURES = REPO / "policy" / "tests" / "fixtures"
-EPISODE_STEPS = 500  # assets/task.yaml timing.episode_steps
-EPISODE_TIMEOUT_S = 180.0
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
-    "panda_finger_joint1",
-    "panda_finger_joint2",
-]
-LATCHED = QoSProfile(
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
 
 # Each bad file, with a substring only its refusal carries.
 BAD_FILES = {
@@ -87,23 +69,6 @@ BAD_FILES = {
     "no_metadata.onnx": 'metadata key "contract_version" is missing',
     "float64_input.onnx": "has element type double, expected float32",
 }
-
-
-def fnv1a64(data: bytes) -> int:
-    h = 0xCBF29CE484222325
-    for b in data:
-        h ^= b
-        h = (h * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
-TASK_VERSION = (
-    f"task-fnv1a64:{fnv1a64((REPO / 'assets' / 'task.yaml').read_bytes()):016x}"
-)
-
-
-def sha256(path: Path) -> str:
-    return "sha256:" + hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 @pytest.fixture(scope="module")
@@ -132,47 +97,16 @@ class Watch:
 
     def __init__(self, probe: Probe) -> None:
         self.probe = probe
-        self.statuses: list = []
-        self.commands: list[list[float]] = []
-        self.active: list = []
-        self.diagnostics: list = []
-        node = probe.node
-        node.create_subscription(
-            EpisodeStatus,
-            "/panda_sim/episode_status",
-            self.statuses.append,
-            qos_profile_sensor_data,
+        self.statuses = EpisodeStatuses(probe)
+        self.commands = Topic(
+            probe, Float64MultiArray, COMMANDS, keep=lambda m: list(m.data)
         )
-        node.create_subscription(
-            Float64MultiArray,
-            "/panda_sim/commands",
-            lambda m: self.commands.append(list(m.data)),
-            qos_profile_sensor_data,
-        )
-        node.create_subscription(
-            ActivePolicy, "/ppo_policy/active_policy", self.active.append, LATCHED
-        )
-        node.create_subscription(
-            DiagnosticArray,
-            "/diagnostics",
-            self.diagnostics.append,
-            qos_profile_sensor_data,
-        )
+        self.active = Topic(probe, ActivePolicy, ACTIVE_POLICY, LATCHED)
+        self.diagnostics = Diagnostics(probe)
 
     @property
     def last(self):
-        return self.statuses[-1] if self.statuses else None
-
-    def ended(self) -> bool:
-        s = self.last
-        return s is not None and (s.success or s.step >= EPISODE_STEPS)
-
-    def status(self, name: str) -> DiagnosticStatus | None:
-        for array in reversed(self.diagnostics):
-            for s in array.status:
-                if s.name == name:
-                    return s
-        return None
+        return self.statuses.last
 
     def active_is(self, **want) -> bool:
         return bool(self.active) and all(
@@ -184,35 +118,23 @@ class Watch:
         return self.probe.spin_until(lambda: len(self.commands) >= start + n, timeout)
 
 
-def value(status: DiagnosticStatus, key: str) -> str:
-    return next(kv.value for kv in status.values if kv.key == key)
-
-
-def start_graph(
+def policy_graph(
     rust_node: RustNodeLauncher,
     stepping: str,
     scenario: str = "no_fault",
     seed: int = 0,
-    policy_args: tuple[str, ...] = (),
-):
-    """The controller first (it listens when the simulator publishes its first state)."""
-    policy = rust_node(
-        POLICY, NODE, args=["--ros-args", *policy_args] if policy_args else []
+    policy_params: tuple[str, ...] = (),
+) -> tuple[RustProcess, RustProcess]:
+    """ppo_policy with ``policy_params`` and panda_sim in ``stepping`` on ``scenario`` and
+    ``seed``."""
+    return start_graph(
+        rust_node,
+        POLICY,
+        policy_params,
+        stepping=stepping,
+        scenario=scenario,
+        seed=seed,
     )
-    sim = rust_node(
-        SIM,
-        "panda_sim",
-        args=[
-            "--ros-args",
-            "-p",
-            f"stepping_mode:={stepping}",
-            "-p",
-            f"scenario:={scenario}",
-            "-p",
-            f"seed:={seed}",
-        ],
-    )
-    return policy, sim
 
 
 def swap(probe: Probe, path: Path):
@@ -225,46 +147,15 @@ def swap(probe: Probe, path: Path):
 
 
 def set_param(probe: Probe, name: str, text: str):
-    v = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=text)
-    req = SetParameters.Request(parameters=[Parameter(name=name, value=v)])
-    return probe.call(
-        SetParameters, f"/{NODE}/set_parameters", req, timeout=30.0
-    ).results[0]
-
-
-def in_process(ftc: str, controller: str, scenario: str, seed: int) -> float | None:
-    """Completion time of ``ftc episode`` (in-process), or None if the drawer did not open."""
-    proc = subprocess.run(
-        [
-            ftc,
-            "episode",
-            "--controller",
-            controller,
-            "--scenario",
-            scenario,
-            "--seed",
-            str(seed),
-        ],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
-    assert proc.returncode in (0, 1), proc.stderr
-    if proc.returncode == 1:
-        return None
-    m = re.search(r"OPENED at t = ([0-9.]+) s", proc.stdout)
-    assert m, proc.stdout
-    return float(m.group(1))
+    return probe.set_parameter(NODE, name, text, timeout=30.0)
 
 
 def test_the_shipped_policy_opens_the_drawer_with_joint3_stuck_like_in_process(
     probe: Probe, rust_node: RustNodeLauncher, rust_binaries: RustBinaries
 ) -> None:
     watch = Watch(probe)
-    policy, sim = start_graph(rust_node, "lockstep", "permanent")
-    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), (
+    policy, sim = policy_graph(rust_node, "lockstep", "permanent")
+    assert probe.spin_until(watch.statuses.ended, EPISODE_TIMEOUT_S), (
         f"the episode did not end; last {watch.last}; {sim.describe()}\n{policy.describe()}"
     )
     last = watch.last
@@ -279,12 +170,12 @@ def test_the_shipped_policy_opens_the_drawer_with_joint3_stuck_like_in_process(
     assert got is not None and abs(got - want) <= 0.006, (got, want)
     probe.spin_until(
         lambda: (
-            (c := watch.status("ppo_policy: controller")) is not None
+            (c := watch.diagnostics.status("ppo_policy: controller")) is not None
             and int(value(c, "commands_sent")) >= last.step
         ),
         5.0,
     )
-    c = watch.status("ppo_policy: controller")
+    c = watch.diagnostics.status("ppo_policy: controller")
     assert value(c, "controller") == "policy"
     assert value(c, "refused_inputs") == "0" and value(c, "holds") == "0", c
     assert policy.alive() and sim.alive()
@@ -298,8 +189,8 @@ def test_a_swap_during_an_episode_changes_the_policy_with_no_gap(
     # started on the fixture policy (random weights: it does not open the drawer early).
     watch = Watch(probe)
     other = policies / "valid.onnx"
-    policy, sim = start_graph(
-        rust_node, "realtime", "no_fault", policy_args=("-p", f"policy_path:={other}")
+    policy, sim = policy_graph(
+        rust_node, "realtime", "no_fault", policy_params=(f"policy_path:={other}",)
     )
     assert probe.spin_until(
         lambda: watch.last is not None and watch.last.step > 20, 60.0
@@ -315,29 +206,29 @@ def test_a_swap_during_an_episode_changes_the_policy_with_no_gap(
     hashes = [a.content_hash for a in watch.active]
     assert hashes[-2:] == [sha256(SHIPPED), sha256(other)], hashes
     # The episode went on through both swaps to its end ...
-    assert probe.spin_until(watch.ended, EPISODE_TIMEOUT_S), watch.last
+    assert probe.spin_until(watch.statuses.ended, EPISODE_TIMEOUT_S), watch.last
     assert watch.last.step > step_at_swap
     # ... and the commands never stopped for the simulator's watchdog (0.1 s: six cycles).
     assert not any(s.held_by_watchdog for s in watch.statuses)
     probe.spin_until(
         lambda: (
-            (c := watch.status("panda_sim: commands")) is not None
+            (c := watch.diagnostics.status("panda_sim: commands")) is not None
             and int(value(c, "received")) >= 0.8 * watch.last.step
         ),
         5.0,
     )
-    c = watch.status("panda_sim: commands")
+    c = watch.diagnostics.status("panda_sim: commands")
     assert int(value(c, "rejected")) == 0, c
     assert int(value(c, "received")) >= 0.8 * watch.last.step, c
     assert all(len(cmd) == 9 and all(map(math.isfinite, cmd)) for cmd in watch.commands)
     # The node's /diagnostics (every 0.5 s) count both swaps.
     assert probe.spin_until(
         lambda: (
-            (p := watch.status("ppo_policy: policy")) is not None
+            (p := watch.diagnostics.status("ppo_policy: policy")) is not None
             and value(p, "swaps") == "2"
         ),
         5.0,
-    ), watch.status("ppo_policy: policy")
+    ), watch.diagnostics.status("ppo_policy: policy")
     assert policy.alive() and sim.alive()
 
 
@@ -345,7 +236,7 @@ def test_bad_files_are_refused_each_with_its_own_message_while_control_continues
     probe: Probe, rust_node: RustNodeLauncher, policies: Path
 ) -> None:
     watch = Watch(probe)
-    policy, _sim = start_graph(rust_node, "realtime")
+    policy, _sim = policy_graph(rust_node, "realtime")
     assert watch.more_commands(10), f"no commands: {policy.describe()}"
     messages = {}
     for name, words in BAD_FILES.items():
@@ -374,7 +265,7 @@ def test_parameters_swap_the_policy_and_switch_the_controller(
     probe: Probe, rust_node: RustNodeLauncher, policies: Path
 ) -> None:
     watch = Watch(probe)
-    policy, _sim = start_graph(rust_node, "realtime")
+    policy, _sim = policy_graph(rust_node, "realtime")
     assert watch.more_commands(10), policy.describe()
     other = policies / "valid.onnx"
     r = set_param(probe, "policy_path", str(other))
@@ -416,16 +307,8 @@ def test_nan_in_joint_states_makes_the_node_hold(
     """No simulator: the test is the arm, publishing the step's status and joint state."""
     watch = Watch(probe)
     policy = rust_node(POLICY, NODE)
-    node = probe.node
-    status_pub = node.create_publisher(EpisodeStatus, "/panda_sim/episode_status", 10)
-    joints_pub = node.create_publisher(JointState, "/joint_states", 10)
-    assert probe.spin_until(
-        lambda: (
-            status_pub.get_subscription_count() > 0
-            and joints_pub.get_subscription_count() > 0
-        ),
-        15.0,
-    )
+    status_pub = probe.publisher(EpisodeStatus, EPISODE_STATUS, timeout=15.0)
+    joints_pub = probe.publisher(JointState, "/joint_states", timeout=15.0)
     start = [0.0, -0.569, 0.0, -2.81, 0.0, 3.037, 0.741, 0.04, 0.04]
 
     def publish(k: int, position: list[float]) -> None:
@@ -457,13 +340,13 @@ def test_nan_in_joint_states_makes_the_node_hold(
     )
     assert probe.spin_until(
         lambda: (
-            (c := watch.status("ppo_policy: controller")) is not None
+            (c := watch.diagnostics.status("ppo_policy: controller")) is not None
             and c.level == DiagnosticStatus.WARN
             and "holding the arm" in c.message
         ),
         5.0,
-    ), watch.status("ppo_policy: controller")
-    c = watch.status("ppo_policy: controller")
+    ), watch.diagnostics.status("ppo_policy: controller")
+    c = watch.diagnostics.status("ppo_policy: controller")
     assert "position[2]" in c.message and "not finite" in c.message, c.message
     assert value(c, "holds") == "1"
     # A finite state again: the policy runs again.
@@ -481,7 +364,7 @@ def test_a_bad_policy_at_start_is_refused_with_the_reason(
     proc = rust_node(
         POLICY,
         NODE,
-        args=["--ros-args", "-p", f"policy_path:={policies / 'joint_order.onnx'}"],
+        args=ros_args(f"policy_path:={policies / 'joint_order.onnx'}"),
         wait=False,
     )
     assert proc.popen.wait(timeout=60) == 2

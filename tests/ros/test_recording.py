@@ -12,58 +12,27 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from rclpy.qos import qos_profile_sensor_data
-from ros_harness import Probe, RustNodeLauncher, Target
+import ros_interfaces  # noqa: F401 - skips this module without ftc_interfaces
+from ros_graph import EPISODE_TIMEOUT_S, IK, JOINTS, EpisodeStatuses, start_graph
+from ros_harness import Probe, RustNodeLauncher, Target, ros_args
 
-try:
-    from ftc_interfaces.msg import EpisodeStatus
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
 rosbags_highlevel = pytest.importorskip("rosbags.highlevel")
 
-SIM = Target("ftc-nodes", "panda_sim")
-IK = Target("ftc-nodes", "ik_baseline")
 RECORDER = Target("ftc-record", "ftc_recorder")
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
-    "panda_finger_joint1",
-    "panda_finger_joint2",
-]
-EPISODE_STEPS = 500  # assets/task.yaml timing.episode_steps
-EPISODE_TIMEOUT_S = 180.0
 
 
 def test_a_recorded_episode_reads_back_with_rosbags(
     probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
 ) -> None:
     bag_dir = tmp_path / "episode_bag"
-    statuses: list = []
-    probe.node.create_subscription(
-        EpisodeStatus,
-        "/panda_sim/episode_status",
-        statuses.append,
-        qos_profile_sensor_data,
-    )
-    recorder = rust_node(
-        RECORDER, "ftc_recorder", args=["--ros-args", "-p", f"output:={bag_dir}"]
-    )
-    rust_node(IK, "ik_baseline", args=["--ros-args", "-p", "mode:=ik"])
-    # The simulator last: in lockstep it publishes its first state when it starts, and the
-    # recorder's and the controller's subscriptions should be matched by then.
-    sim = rust_node(
-        SIM,
-        "panda_sim",
-        args=["--ros-args", "-p", "stepping_mode:=lockstep", "-p", "seed:=0"],
-    )
+    statuses = EpisodeStatuses(probe)
+    recorder = rust_node(RECORDER, "ftc_recorder", args=ros_args(f"output:={bag_dir}"))
+    # The simulator last (start_graph starts it after the controller): in lockstep it
+    # publishes its first state when it starts, and the recorder's and the controller's
+    # subscriptions should be matched by then.
+    _ik, sim = start_graph(rust_node, IK, ["mode:=ik"], stepping="lockstep", seed=0)
 
-    def ended() -> bool:
-        return bool(statuses) and (
-            statuses[-1].success or statuses[-1].step >= EPISODE_STEPS
-        )
-
-    assert probe.spin_until(ended, EPISODE_TIMEOUT_S), sim.describe()
+    assert probe.spin_until(statuses.ended, EPISODE_TIMEOUT_S), sim.describe()
     last = statuses[-1]
     assert last.success, last  # the paper's IK opens the drawer with no fault
     probe.spin_for(1.0)  # the last samples reach the recorder

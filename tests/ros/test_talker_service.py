@@ -12,8 +12,8 @@ import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+from rcl_interfaces.srv import ListParameters
+from ros_graph import JOINTS, stamp_ns, status_values
 from ros_harness import Probe, RustNodeLauncher, Target
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -22,11 +22,9 @@ from std_srvs.srv import Trigger
 
 TALKER = Target("ftc-nodes", "talker_service", kind="example")
 NODE = "talker_service"
-JOINTS = [f"panda_joint{i}" for i in range(1, 8)] + [
-    "panda_finger_joint1",
-    "panda_finger_joint2",
-]
 
+# The module runs without ftc_interfaces (ros_interfaces would skip all of it); the tests that
+# need the types are marked.
 try:
     from ftc_interfaces.msg import EpisodeStatus
     from ftc_interfaces.srv import InjectFault
@@ -37,33 +35,6 @@ needs_interfaces = pytest.mark.skipif(
     InjectFault is None,
     reason="ftc_interfaces not built: run scripts/build-interfaces.sh",
 )
-
-
-def double(v: float) -> ParameterValue:
-    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
-
-
-def string(v: str) -> ParameterValue:
-    return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
-
-
-def integer(v: int) -> ParameterValue:
-    return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=v)
-
-
-def set_param(probe: Probe, node: str, name: str, value: ParameterValue):
-    req = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
-    resp = probe.call(SetParameters, f"/{node}/set_parameters", req)
-    assert len(resp.results) == 1
-    return resp.results[0]
-
-
-def get_param(probe: Probe, node: str, name: str) -> ParameterValue:
-    resp = probe.call(
-        GetParameters, f"/{node}/get_parameters", GetParameters.Request(names=[name])
-    )
-    assert len(resp.values) == 1
-    return resp.values[0]
 
 
 def rate_hz(msgs: list[JointState], seconds: float) -> float:
@@ -97,7 +68,7 @@ def test_node_topics_and_joint_states(
     assert len(last.position) == len(last.velocity) == len(last.effort) == 9
     assert all(abs(q) <= 0.2 + 1e-9 for q in last.position)
     # Stamps are simulation time: exactly one 20 ms step apart (no drops at this rate).
-    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in msgs]
+    stamps = [stamp_ns(m) for m in msgs]
     steps = {b - a for a, b in itertools.pairwise(stamps)}
     assert steps == {20_000_000}, sorted(steps)[:5]
 
@@ -210,8 +181,7 @@ def test_commands_in_and_custom_status_out(
     probe.node.create_subscription(
         EpisodeStatus, f"/{NODE}/episode_status", statuses.append, 10
     )
-    pub = probe.node.create_publisher(Float64MultiArray, f"/{NODE}/commands", 10)
-    assert probe.spin_until(lambda: pub.get_subscription_count() > 0, 10.0)
+    pub = probe.publisher(Float64MultiArray, f"/{NODE}/commands")
     for _ in range(3):
         pub.publish(Float64MultiArray(data=[1.0, 2.0, 3.5]))
         probe.spin_for(0.05)
@@ -236,7 +206,7 @@ def test_commands_in_and_custom_status_out(
     )
 
     # A parameter change shows up in the node's output.
-    assert set_param(probe, NODE, "mode", string("lockstep")).successful
+    assert probe.set_parameter(NODE, "mode", "lockstep").successful
     assert probe.spin_until(lambda: statuses[-1].stepping_mode == "lockstep", 5.0), (
         statuses[-1]
     )
@@ -251,13 +221,13 @@ def test_parameters_get_set_and_refuse(
     )
     assert {"rate_hz", "mode", "label", "use_sim_time"} <= set(listed.result.names)
 
-    assert get_param(probe, NODE, "rate_hz").double_value == 50.0
-    assert get_param(probe, NODE, "mode").string_value == "realtime"
+    assert probe.get_parameter(NODE, "rate_hz").double_value == 50.0
+    assert probe.get_parameter(NODE, "mode").string_value == "realtime"
 
     # Accepted: the node applies it (the publish rate follows).
-    result = set_param(probe, NODE, "rate_hz", double(100.0))
+    result = probe.set_parameter(NODE, "rate_hz", 100.0)
     assert result.successful, result.reason
-    assert get_param(probe, NODE, "rate_hz").double_value == 100.0
+    assert probe.get_parameter(NODE, "rate_hz").double_value == 100.0
     time.sleep(0.3)
     window = 3.0
     fast = probe.collect(JointState, "/joint_states", window)
@@ -265,18 +235,18 @@ def test_parameters_get_set_and_refuse(
 
     # Refused, each with a reason, and the value stays.
     for name, value, needle in [
-        ("rate_hz", double(0.0), "[1, 500]"),
-        ("rate_hz", double(float("inf")), "finite"),
-        ("rate_hz", integer(60), "type"),
-        ("mode", string("fast"), "lockstep"),
-        ("label", string("other"), "read-only"),
-        ("no_such_param", double(1.0), "no_such_param"),
+        ("rate_hz", 0.0, "[1, 500]"),
+        ("rate_hz", float("inf"), "finite"),
+        ("rate_hz", 60, "type"),  # an integer where a double belongs
+        ("mode", "fast", "lockstep"),
+        ("label", "other", "read-only"),
+        ("no_such_param", 1.0, "no_such_param"),
     ]:
-        result = set_param(probe, NODE, name, value)
+        result = probe.set_parameter(NODE, name, value)
         assert not result.successful, (name, value)
         assert needle in result.reason, result.reason
-    assert get_param(probe, NODE, "rate_hz").double_value == 100.0
-    assert get_param(probe, NODE, "label").string_value == "probe"
+    assert probe.get_parameter(NODE, "rate_hz").double_value == 100.0
+    assert probe.get_parameter(NODE, "label").string_value == "probe"
 
 
 def test_ros_args_remap_and_override(probe: Probe, rust_node: RustNodeLauncher) -> None:
@@ -296,8 +266,8 @@ def test_ros_args_remap_and_override(probe: Probe, rust_node: RustNodeLauncher) 
             "label:=x",
         ],
     )
-    assert get_param(probe, "ftc/renamed", "rate_hz").double_value == 20.0
-    assert get_param(probe, "ftc/renamed", "label").string_value == "x"
+    assert probe.get_parameter("ftc/renamed", "rate_hz").double_value == 20.0
+    assert probe.get_parameter("ftc/renamed", "label").string_value == "x"
     assert probe.spin_until(
         lambda: "/ftc/renamed/trigger" in probe.service_types(), 10.0
     )
@@ -357,7 +327,7 @@ def test_use_sim_time_follows_the_rust_clock(
         diag = probe.first(DiagnosticArray, "/diagnostics")
         if diag is None:
             return None
-        return float({kv.key: kv.value for kv in diag.status[0].values}["node_time_s"])
+        return float(status_values(diag.status[0])["node_time_s"])
 
     assert probe.spin_until(lambda: (node_time() or 0.0) > 0.0, 10.0)
     t = node_time()

@@ -10,50 +10,29 @@ it like any other file — makes it the active policy. Meanwhile the probe hears
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from ros_harness import REPO, Probe, RustNodeLauncher, Target
-
-try:
-    from ftc_interfaces.msg import ActivePolicy, TrainingProgress
-except ImportError:  # interface package not built into this venv
-    pytest.skip(
-        "ftc_interfaces not built: run scripts/build-interfaces.sh",
-        allow_module_level=True,
-    )
-
-SIM = Target("ftc-nodes", "panda_sim")
-POLICY = Target("ftc-nodes", "ppo_policy")
-LATCHED = QoSProfile(
-    depth=1,
-    reliability=ReliabilityPolicy.RELIABLE,
-    durability=DurabilityPolicy.TRANSIENT_LOCAL,
-)
+from ros_graph import ACTIVE_POLICY, LATCHED, POLICY, SIM, Topic
+from ros_harness import REPO, Probe, RustNodeLauncher, ros_env
+from ros_interfaces import ActivePolicy, TrainingProgress
 
 
 def test_the_trainer_publishes_progress_and_swaps_its_best_into_the_policy_node(
     probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
 ) -> None:
-    active: list = []
-    progress: list = []
-    probe.node.create_subscription(
-        ActivePolicy, "/ppo_policy/active_policy", active.append, LATCHED
-    )
-    probe.node.create_subscription(
-        TrainingProgress, "/training/progress", progress.append, 10
-    )
+    active = Topic(probe, ActivePolicy, ACTIVE_POLICY, LATCHED)
+    # Latched like the trainer's publisher: a run of one iteration may publish its only progress
+    # before this probe and the trainer have discovered each other.
+    progress = Topic(probe, TrainingProgress, "/training/progress", LATCHED)
     rust_node(POLICY, "ppo_policy")
     rust_node(SIM, "panda_sim")
     assert probe.spin_until(lambda: bool(active), 20.0), "no ActivePolicy"
     shipped = active[-1]
     assert shipped.path.endswith("default.onnx"), shipped
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(probe.domain), ROS_DISTRO="jazzy")
+    env = ros_env(probe.domain)
     cmd = [
         sys.executable,
         "training/ppo.py",
@@ -109,6 +88,9 @@ def test_the_trainer_publishes_progress_and_swaps_its_best_into_the_policy_node(
             out, _ = trainer.communicate()
     assert trainer.returncode == 0, out[-4000:]
     assert swapped, out[-4000:]
+    # The trainer waits (bounded) for this subscriber to acknowledge its last progress before
+    # it exits; the sample may still sit in the probe's reader, not yet taken by a spin.
+    probe.spin_until(lambda: bool(progress), 10.0)
     new = next(a for a in active if Path(a.path).resolve() == best)
     assert (
         new.content_hash.startswith("sha256:")
