@@ -181,11 +181,20 @@ impl JointDriver for SimulatedDriver {
     }
 }
 
+/// A test fixture: panda_joint3's healthy driver with the shipped limits and
+/// gains (FACTS §2–3), shared by this module's and the fault wrappers' tests.
 #[cfg(test)]
-mod tests {
+pub(crate) mod fixture {
     use super::*;
 
-    fn j3() -> SimulatedDriver {
+    /// The shipped arm drive gains: 80 N·m/rad, 4 N·m·s/rad.
+    pub(crate) const GAINS: DriveGains = DriveGains {
+        stiffness: 80.0,
+        damping: 4.0,
+    };
+
+    /// panda_joint3: ±2.8973 rad, 2.175 rad/s, 87 N·m.
+    pub(crate) fn j3() -> SimulatedDriver {
         SimulatedDriver::new(
             "panda_joint3",
             JointLimits {
@@ -194,13 +203,16 @@ mod tests {
                 max_velocity: 2.175,
                 max_effort: 87.0,
             },
-            DriveGains {
-                stiffness: 80.0,
-                damping: 4.0,
-            },
+            GAINS,
             87.0,
         )
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixture::j3;
+    use super::*;
 
     #[test]
     fn target_beyond_limit_is_clamped_and_reported() {

@@ -66,17 +66,22 @@ fn planned_ik_hand_leaves_the_plan_as_forward_kinematics_predicts() {
     assert!((base.translation.vector - fk_world.translation.vector).norm() < 1e-3);
 }
 
-#[test]
-fn fault_aware_ik_names_the_stuck_joint_within_a_second_and_no_other() {
-    let mut env = env_with("permanent");
-    let cfg = Arc::clone(env.config());
+/// An environment of `scenario`, reset, and a fault-aware IK controller reset to its start.
+fn fault_aware_in(scenario: &str) -> (DrawerEnv, IkBaseline) {
+    let env = env_with(scenario);
     let mut c = IkBaseline::new(
         IkMode::FaultAware,
         IkBaselineConfig::shipped().unwrap(),
-        cfg,
+        Arc::clone(env.config()),
     )
     .unwrap();
     c.reset(&env.state().position);
+    (env, c)
+}
+
+#[test]
+fn fault_aware_ik_names_the_stuck_joint_within_a_second_and_no_other() {
+    let (mut env, mut c) = fault_aware_in("permanent");
     for _ in 0..120 {
         step(&mut env, &mut c);
     }
@@ -87,15 +92,7 @@ fn fault_aware_ik_names_the_stuck_joint_within_a_second_and_no_other() {
 
 #[test]
 fn fault_aware_ik_declares_nothing_without_a_fault() {
-    let mut env = env_with("no_fault");
-    let cfg = Arc::clone(env.config());
-    let mut c = IkBaseline::new(
-        IkMode::FaultAware,
-        IkBaselineConfig::shipped().unwrap(),
-        cfg,
-    )
-    .unwrap();
-    c.reset(&env.state().position);
+    let (mut env, mut c) = fault_aware_in("no_fault");
     for _ in 0..500 {
         step(&mut env, &mut c);
     }

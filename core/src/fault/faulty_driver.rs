@@ -220,27 +220,9 @@ impl<D: JointDriver> JointDriver for FaultyDriver<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::driver::{DriveGains, SimulatedDriver};
+    use crate::driver::fixture::{j3, GAINS};
+    use crate::driver::SimulatedDriver;
     use crate::fault::FaultSchedule;
-
-    const GAINS: DriveGains = DriveGains {
-        stiffness: 80.0,
-        damping: 4.0,
-    };
-
-    fn j3() -> SimulatedDriver {
-        SimulatedDriver::new(
-            "panda_joint3",
-            JointLimits {
-                lower: -2.8973,
-                upper: 2.8973,
-                max_velocity: 2.175,
-                max_effort: 87.0,
-            },
-            GAINS,
-            87.0,
-        )
-    }
 
     fn at(position: f64) -> JointMeasurement {
         JointMeasurement {
