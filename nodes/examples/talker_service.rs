@@ -25,6 +25,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
 use ftc_nodes::{
+    control::JOINTS,
     faults::{inject_fault_response, parse_inject_fault},
     msgs::{
         ftc_interfaces::{EpisodeStatus, InjectFault},
@@ -35,18 +36,6 @@ use ftc_nodes::{
     names, qos, serve_pending, ClockPublisher, DiagnosticsBuilder, Level, ParamSpec, ParamTable,
     RosArgs, RosNode, SharedBuffer, ShutdownFlag, SimClock,
 };
-
-const JOINTS: [&str; 9] = [
-    "panda_joint1",
-    "panda_joint2",
-    "panda_joint3",
-    "panda_joint4",
-    "panda_joint5",
-    "panda_joint6",
-    "panda_joint7",
-    "panda_finger_joint1",
-    "panda_finger_joint2",
-];
 
 fn main() -> anyhow::Result<()> {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();

@@ -1,64 +1,19 @@
-//! Checking `ftc_interfaces/InjectFault` requests where they arrive.
+//! Faults in the ROS vocabulary (`ftc_interfaces/InjectFault` requests,
+//! `FaultStatus`) and in ftc-core's terms, both ways.
 //!
-//! [`parse_inject_fault`] turns a request into a typed [`FaultCommand`] or a
-//! [`FaultRequestError`] naming the bad field and value; the service answers
-//! `success: false` with that message. The types mirror `ftc_core::fault`
-//! (`FaultModel`, `FaultSchedule`), so the simulator node maps them one to
-//! one.
+//! [`parse_inject_fault`] turns a request into a [`FaultCommand`] (the joint
+//! and its [`JointFault`]) or a [`FaultRequestError`] naming the bad field
+//! and value; the service answers `success: false` with that message. The
+//! rules are ftc-core's ([`JointFault::validate`]); the wording is the
+//! request's (its field names, `start_step`, `min_on_steps`, ...), so a
+//! caller sees what to change in what it sent. [`fault_status`] is the way
+//! back, for `EpisodeStatus`.
 
+use ftc_core::{
+    fault::{FaultModel, FaultSchedule, JointFault, DEFAULT_SWITCH_STEP},
+    CoreError,
+};
 use ftc_msgs::ftc_interfaces::{FaultStatus, InjectFaultRequest as Req, InjectFaultResponse};
-
-/// How the joint misbehaves (mirrors `ftc_core::fault::FaultModel`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum FaultModelSpec {
-    /// Frozen at the angle it had when the fault began.
-    Locked,
-    /// Driven to this position (rad, m for a finger).
-    StuckAt(f64),
-    /// No torque.
-    Limp,
-    /// Effort limit scaled by this factor in [0, 1].
-    Weak(f64),
-}
-
-/// When the fault acts (mirrors `ftc_core::fault::FaultSchedule`; steps are
-/// policy steps from the episode's reset).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FaultScheduleSpec {
-    /// Every step.
-    Always,
-    /// From the reset until `switch` (exclusive).
-    FirstHalf {
-        /// Step at which the fault stops.
-        switch: u32,
-    },
-    /// From `switch` on (the authors' `half_time`).
-    SecondHalf {
-        /// Step at which the fault starts.
-        switch: u32,
-    },
-    /// The authors' `random` mode.
-    Intermittent,
-    /// On and off at random, each state held for a number of steps drawn
-    /// within its bounds.
-    IntermittentDwell {
-        /// Fewest steps on.
-        min_on: u32,
-        /// Most steps on.
-        max_on: u32,
-        /// Fewest steps off.
-        min_off: u32,
-        /// Most steps off.
-        max_off: u32,
-    },
-    /// Steps `start..end`.
-    Window {
-        /// First step, inclusive.
-        start: u32,
-        /// Last step, exclusive.
-        end: u32,
-    },
-}
 
 /// A checked fault request.
 #[derive(Clone, Debug, PartialEq)]
@@ -67,10 +22,8 @@ pub struct FaultCommand {
     pub joint: String,
     /// Index of the joint in the list it was checked against.
     pub joint_index: usize,
-    /// What goes wrong.
-    pub model: FaultModelSpec,
-    /// When.
-    pub schedule: FaultScheduleSpec,
+    /// What goes wrong, and when (validated by ftc-core).
+    pub fault: JointFault,
 }
 
 /// Why a fault request was refused.
@@ -132,9 +85,15 @@ pub enum FaultRequestError {
         /// Maximum given.
         max: u32,
     },
+    /// Refused by one of ftc-core's rules this module has no wording of its
+    /// own for (its message names the field and the value).
+    #[error("{0}")]
+    Invalid(String),
 }
 
-/// Checks a request against the joints `joints` (in driver order).
+/// Checks a request against the joints `joints` (in driver order). The
+/// joint is checked first, then the model, then the schedule; the first
+/// bad one is reported.
 pub fn parse_inject_fault<S: AsRef<str>>(
     req: &Req,
     joints: &[S],
@@ -146,7 +105,20 @@ pub fn parse_inject_fault<S: AsRef<str>>(
             joint: req.joint.clone(),
             known: joints.iter().map(|j| j.as_ref().to_owned()).collect(),
         })?;
-    let finite = || {
+    let model = model(req)?;
+    let schedule = schedule(req)?;
+    Ok(FaultCommand {
+        joint: req.joint.clone(),
+        joint_index,
+        fault: JointFault { model, schedule },
+    })
+}
+
+/// The request's `model` and `value`, checked by ftc-core's rules.
+fn model(req: &Req) -> Result<FaultModel, FaultRequestError> {
+    // Finite first, for every model that reads `value`: ftc-core would call
+    // a NaN `weak` factor out of [0, 1], which hides what is wrong with it.
+    let value = || {
         if req.value.is_finite() {
             Ok(req.value)
         } else {
@@ -157,101 +129,96 @@ pub fn parse_inject_fault<S: AsRef<str>>(
         }
     };
     let model = match req.model.as_str() {
-        Req::MODEL_LOCKED => FaultModelSpec::Locked,
-        Req::MODEL_LIMP => FaultModelSpec::Limp,
-        Req::MODEL_STUCK_AT => FaultModelSpec::StuckAt(finite()?),
-        Req::MODEL_WEAK => {
-            let v = finite()?;
-            if !(0.0..=1.0).contains(&v) {
-                return Err(FaultRequestError::WeakFactorOutOfRange { value: v });
-            }
-            FaultModelSpec::Weak(v)
-        }
+        Req::MODEL_LOCKED => FaultModel::Locked,
+        Req::MODEL_LIMP => FaultModel::Limp,
+        Req::MODEL_STUCK_AT => FaultModel::StuckAt(value()?),
+        Req::MODEL_WEAK => FaultModel::Weak(value()?),
         other => {
             return Err(FaultRequestError::UnknownModel {
                 model: other.to_owned(),
             })
         }
     };
+    // The model alone (with a schedule that has no rules), so that a bad
+    // model is reported before the schedule is read.
+    JointFault {
+        model,
+        schedule: FaultSchedule::Always,
+    }
+    .validate()
+    .map_err(|e| match model {
+        FaultModel::Weak(value) => FaultRequestError::WeakFactorOutOfRange { value },
+        _ => FaultRequestError::Invalid(e.to_string()),
+    })?;
+    Ok(model)
+}
+
+/// The request's `schedule` and its step fields, checked by ftc-core's
+/// rules ([`FaultSchedule::validate`]).
+fn schedule(req: &Req) -> Result<FaultSchedule, FaultRequestError> {
     let switch = if req.start_step == 0 {
-        Req::DEFAULT_SWITCH_STEP
+        DEFAULT_SWITCH_STEP
     } else {
         req.start_step
     };
-    let dwell = |which: &'static str, min: u32, max: u32| {
-        if 1 <= min && min <= max {
-            Ok(())
-        } else {
-            Err(FaultRequestError::BadDwell { which, min, max })
-        }
-    };
     let schedule = match req.schedule.as_str() {
-        Req::SCHEDULE_ALWAYS => FaultScheduleSpec::Always,
-        Req::SCHEDULE_FIRST_HALF => FaultScheduleSpec::FirstHalf { switch },
-        Req::SCHEDULE_SECOND_HALF => FaultScheduleSpec::SecondHalf { switch },
-        Req::SCHEDULE_INTERMITTENT => FaultScheduleSpec::Intermittent,
-        Req::SCHEDULE_INTERMITTENT_DWELL => {
-            dwell("on", req.min_on_steps, req.max_on_steps)?;
-            dwell("off", req.min_off_steps, req.max_off_steps)?;
-            FaultScheduleSpec::IntermittentDwell {
-                min_on: req.min_on_steps,
-                max_on: req.max_on_steps,
-                min_off: req.min_off_steps,
-                max_off: req.max_off_steps,
-            }
-        }
-        Req::SCHEDULE_WINDOW => {
-            if req.end_step <= req.start_step {
-                return Err(FaultRequestError::EmptyWindow {
-                    start_step: req.start_step,
-                    end_step: req.end_step,
-                });
-            }
-            FaultScheduleSpec::Window {
-                start: req.start_step,
-                end: req.end_step,
-            }
-        }
+        Req::SCHEDULE_ALWAYS => FaultSchedule::Always,
+        Req::SCHEDULE_FIRST_HALF => FaultSchedule::FirstHalf { switch },
+        Req::SCHEDULE_SECOND_HALF => FaultSchedule::SecondHalf { switch },
+        Req::SCHEDULE_INTERMITTENT => FaultSchedule::Intermittent,
+        Req::SCHEDULE_INTERMITTENT_DWELL => FaultSchedule::IntermittentDwell {
+            min_on: req.min_on_steps,
+            max_on: req.max_on_steps,
+            min_off: req.min_off_steps,
+            max_off: req.max_off_steps,
+        },
+        Req::SCHEDULE_WINDOW => FaultSchedule::Window {
+            start: req.start_step,
+            end: req.end_step,
+        },
         other => {
             return Err(FaultRequestError::UnknownSchedule {
                 schedule: other.to_owned(),
             })
         }
     };
-    Ok(FaultCommand {
-        joint: req.joint.clone(),
-        joint_index,
-        model,
-        schedule,
-    })
+    schedule
+        .validate()
+        .map_err(|e| schedule_refused(req, &schedule, e))?;
+    Ok(schedule)
+}
+
+/// ftc-core's refusal of `schedule` in the request's terms.
+fn schedule_refused(req: &Req, schedule: &FaultSchedule, e: CoreError) -> FaultRequestError {
+    match (schedule, &e) {
+        (FaultSchedule::Window { start, end }, _) => FaultRequestError::EmptyWindow {
+            start_step: *start,
+            end_step: *end,
+        },
+        // ftc-core names the bound it refuses `schedule.intermittent_dwell.{min,max}_{on,off}`.
+        (FaultSchedule::IntermittentDwell { .. }, CoreError::InvalidValue { field, .. }) => {
+            if field.ends_with("_off") {
+                FaultRequestError::BadDwell {
+                    which: "off",
+                    min: req.min_off_steps,
+                    max: req.max_off_steps,
+                }
+            } else {
+                FaultRequestError::BadDwell {
+                    which: "on",
+                    min: req.min_on_steps,
+                    max: req.max_on_steps,
+                }
+            }
+        }
+        _ => FaultRequestError::Invalid(e.to_string()),
+    }
 }
 
 impl FaultCommand {
     /// The fault as `EpisodeStatus` reports it.
     pub fn to_status(&self, active: bool) -> FaultStatus {
-        let (model, value) = match self.model {
-            FaultModelSpec::Locked => (Req::MODEL_LOCKED, 0.0),
-            FaultModelSpec::StuckAt(v) => (Req::MODEL_STUCK_AT, v),
-            FaultModelSpec::Limp => (Req::MODEL_LIMP, 0.0),
-            FaultModelSpec::Weak(v) => (Req::MODEL_WEAK, v),
-        };
-        let (schedule, start_step, end_step) = match self.schedule {
-            FaultScheduleSpec::Always => (Req::SCHEDULE_ALWAYS, 0, 0),
-            FaultScheduleSpec::FirstHalf { switch } => (Req::SCHEDULE_FIRST_HALF, switch, 0),
-            FaultScheduleSpec::SecondHalf { switch } => (Req::SCHEDULE_SECOND_HALF, switch, 0),
-            FaultScheduleSpec::Intermittent => (Req::SCHEDULE_INTERMITTENT, 0, 0),
-            FaultScheduleSpec::IntermittentDwell { .. } => (Req::SCHEDULE_INTERMITTENT_DWELL, 0, 0),
-            FaultScheduleSpec::Window { start, end } => (Req::SCHEDULE_WINDOW, start, end),
-        };
-        FaultStatus {
-            joint: self.joint.clone(),
-            model: model.to_owned(),
-            value,
-            schedule: schedule.to_owned(),
-            start_step,
-            end_step,
-            active,
-        }
+        fault_status(&self.joint, &self.fault, active)
     }
 }
 
@@ -265,13 +232,50 @@ pub fn inject_fault_response(
             success: true,
             message: format!(
                 "{}: {:?} fault, schedule {:?}",
-                cmd.joint, cmd.model, cmd.schedule
+                cmd.joint, cmd.fault.model, cmd.fault.schedule
             ),
         },
         Err(e) => InjectFaultResponse {
             success: false,
             message: e.to_string(),
         },
+    }
+}
+
+/// The model's `InjectFault` name and parameter.
+pub fn model_name(model: &FaultModel) -> (&'static str, f64) {
+    match *model {
+        FaultModel::Locked => (Req::MODEL_LOCKED, 0.0),
+        FaultModel::StuckAt(v) => (Req::MODEL_STUCK_AT, v),
+        FaultModel::Limp => (Req::MODEL_LIMP, 0.0),
+        FaultModel::Weak(k) => (Req::MODEL_WEAK, k),
+    }
+}
+
+/// The schedule's `InjectFault` name, `start_step` and `end_step`.
+pub fn schedule_name(schedule: &FaultSchedule) -> (&'static str, u32, u32) {
+    match *schedule {
+        FaultSchedule::Always => (Req::SCHEDULE_ALWAYS, 0, 0),
+        FaultSchedule::FirstHalf { switch } => (Req::SCHEDULE_FIRST_HALF, switch, 0),
+        FaultSchedule::SecondHalf { switch } => (Req::SCHEDULE_SECOND_HALF, switch, 0),
+        FaultSchedule::Intermittent => (Req::SCHEDULE_INTERMITTENT, 0, 0),
+        FaultSchedule::IntermittentDwell { .. } => (Req::SCHEDULE_INTERMITTENT_DWELL, 0, 0),
+        FaultSchedule::Window { start, end } => (Req::SCHEDULE_WINDOW, start, end),
+    }
+}
+
+/// The `FaultStatus` of `fault` on `joint`.
+pub fn fault_status(joint: &str, fault: &JointFault, active: bool) -> FaultStatus {
+    let (model, value) = model_name(&fault.model);
+    let (schedule, start_step, end_step) = schedule_name(&fault.schedule);
+    FaultStatus {
+        joint: joint.to_owned(),
+        model: model.to_owned(),
+        value,
+        schedule: schedule.to_owned(),
+        start_step,
+        end_step,
+        active,
     }
 }
 
@@ -296,8 +300,7 @@ mod tests {
         let cmd =
             parse_inject_fault(&req("panda_joint3", "stuck_at", 0.0, "always"), &JOINTS).unwrap();
         assert_eq!(cmd.joint_index, 2);
-        assert_eq!(cmd.model, FaultModelSpec::StuckAt(0.0));
-        assert_eq!(cmd.schedule, FaultScheduleSpec::Always);
+        assert_eq!(cmd.fault, JointFault::authors(FaultSchedule::Always));
         let status = cmd.to_status(true);
         assert_eq!(
             (
@@ -313,13 +316,16 @@ mod tests {
     fn half_schedules_switch_at_255_unless_told() {
         let r = req("panda_joint3", "stuck_at", 0.0, "second_half");
         let cmd = parse_inject_fault(&r, &JOINTS).unwrap();
-        assert_eq!(cmd.schedule, FaultScheduleSpec::SecondHalf { switch: 255 });
+        assert_eq!(
+            cmd.fault.schedule,
+            FaultSchedule::SecondHalf { switch: 255 }
+        );
         let r = Req {
             start_step: 200,
             ..req("panda_joint3", "locked", 0.0, "first_half")
         };
         let cmd = parse_inject_fault(&r, &JOINTS).unwrap();
-        assert_eq!(cmd.schedule, FaultScheduleSpec::FirstHalf { switch: 200 });
+        assert_eq!(cmd.fault.schedule, FaultSchedule::FirstHalf { switch: 200 });
         assert_eq!(cmd.to_status(false).start_step, 200);
     }
 
@@ -334,20 +340,40 @@ mod tests {
         };
         let cmd = parse_inject_fault(&r, &JOINTS).unwrap();
         assert_eq!(
-            cmd.schedule,
-            FaultScheduleSpec::IntermittentDwell {
+            cmd.fault.schedule,
+            FaultSchedule::IntermittentDwell {
                 min_on: 10,
                 max_on: 40,
                 min_off: 20,
                 max_off: 80
             }
         );
-        let bad = Req {
-            min_off_steps: 0,
-            ..r
-        };
-        let err = parse_inject_fault(&bad, &JOINTS).unwrap_err().to_string();
-        assert!(err.contains("min_off_steps"), "{err}");
+        for (bad, needle) in [
+            (
+                Req {
+                    min_off_steps: 0,
+                    ..r.clone()
+                },
+                "min_off_steps <= max_off_steps, got 0 and 80",
+            ),
+            (
+                Req {
+                    max_off_steps: 19,
+                    ..r.clone()
+                },
+                "min_off_steps <= max_off_steps, got 20 and 19",
+            ),
+            (
+                Req {
+                    max_on_steps: 9,
+                    ..r.clone()
+                },
+                "min_on_steps <= max_on_steps, got 10 and 9",
+            ),
+        ] {
+            let err = parse_inject_fault(&bad, &JOINTS).unwrap_err().to_string();
+            assert!(err.contains(needle), "{err}");
+        }
     }
 
     #[test]
@@ -357,7 +383,15 @@ mod tests {
             (req("panda_joint1", "broken", 0.0, "always"), "broken"),
             (req("panda_joint1", "locked", 0.0, "sometimes"), "sometimes"),
             (req("panda_joint1", "stuck_at", f64::NAN, "always"), "NaN"),
-            (req("panda_joint1", "weak", 1.5, "always"), "1.5"),
+            (
+                req("panda_joint1", "weak", f64::NAN, "always"),
+                "must be finite",
+            ),
+            (
+                req("panda_joint1", "weak", 1.5, "always"),
+                "must be in [0, 1], got 1.5",
+            ),
+            (req("panda_joint1", "weak", -0.1, "sometimes"), "-0.1"),
             (req("panda_joint1", "locked", 0.0, "window"), "end_step=0"),
             (
                 req("panda_joint1", "locked", 0.0, "intermittent_dwell"),
@@ -381,12 +415,49 @@ mod tests {
         };
         let cmd = parse_inject_fault(&r, &JOINTS).unwrap();
         assert_eq!(
-            cmd.schedule,
-            FaultScheduleSpec::Window {
+            cmd.fault.schedule,
+            FaultSchedule::Window {
                 start: 100,
                 end: 250
             }
         );
         assert_eq!(cmd.to_status(false).start_step, 100);
+        let resp = inject_fault_response(&Ok(cmd));
+        assert_eq!(
+            resp.message,
+            "panda_joint2: Limp fault, schedule Window { start: 100, end: 250 }"
+        );
+    }
+
+    #[test]
+    fn a_request_maps_onto_the_core_fault_and_back_to_its_status() {
+        let req = Req {
+            joint: "panda_joint3".into(),
+            model: "stuck_at".into(),
+            value: 0.25,
+            schedule: "window".into(),
+            start_step: 10,
+            end_step: 20,
+            ..Req::default()
+        };
+        let cmd = parse_inject_fault(&req, &JOINTS).unwrap();
+        assert_eq!(cmd.fault.model, FaultModel::StuckAt(0.25));
+        assert_eq!(
+            cmd.fault.schedule,
+            FaultSchedule::Window { start: 10, end: 20 }
+        );
+        let status = cmd.to_status(true);
+        assert_eq!(
+            (
+                status.joint.as_str(),
+                status.model.as_str(),
+                status.value,
+                status.schedule.as_str(),
+                status.start_step,
+                status.end_step,
+                status.active
+            ),
+            ("panda_joint3", "stuck_at", 0.25, "window", 10, 20, true)
+        );
     }
 }

@@ -469,16 +469,16 @@ pub fn plan_children(opts: &LaunchOptions) -> Result<Vec<ChildSpec>, LaunchError
     };
     let mut sim = vec!["--ros-args".to_owned()];
     sim.extend(param(
-        crate::panda_sim::STEPPING_MODE,
+        crate::sim::params::STEPPING_MODE,
         opts.stepping.as_str(),
     ));
     sim.extend(param(
-        crate::panda_sim::SCENARIO,
+        crate::sim::params::SCENARIO,
         &quote_param(&opts.scenario),
     ));
     sim.extend(param(
-        crate::panda_sim::SEED,
-        &crate::panda_sim::seed_to_param(opts.seed).to_string(),
+        crate::sim::params::SEED,
+        &crate::sim::params::seed_to_param(opts.seed).to_string(),
     ));
     let mut children = Vec::new();
     if let Some(bag) = &opts.record {

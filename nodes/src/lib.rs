@@ -9,13 +9,13 @@
 //!   validation that refuses bad values with a reason.
 //! - [`DiagnosticsBuilder`]: `/diagnostics` messages updated in place.
 //! - [`SimClock`] / [`ClockPublisher`]: simulation time on `/clock`.
-//! - [`faults`]: `InjectFault` requests checked where they arrive.
-//! - [`names`], [`panda_sim`]: the system's topic names and the simulator's
-//!   parameter table.
+//! - [`faults`]: `InjectFault` requests checked where they arrive and
+//!   turned into ftc-core's fault types, and `FaultStatus` back.
+//! - [`names`]: the system's topic and service names.
 //! - [`control`]: what a controller node does (`/ik_baseline`,
 //!   `/ppo_policy`), testable without DDS.
 //! - [`sim`]: what the `/panda_sim` node does (physics, drivers, commands,
-//!   watchdog, services, messages), testable without DDS.
+//!   watchdog, services, messages, its parameters), testable without DDS.
 //!
 //! # Pitfalls of ros2-client 0.12 these adapters take care of
 //! - `Context::new()` ignores `ROS_DOMAIN_ID` (always domain 0).
@@ -44,7 +44,6 @@ pub mod faults;
 pub mod launch;
 pub mod names;
 mod node;
-pub mod panda_sim;
 pub mod params;
 pub mod qos;
 pub mod shared;

@@ -12,8 +12,9 @@ use ftc_msgs::{
     RosMessage, RosService,
 };
 use ros2_client::{
-    Client, Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, RmwRequestId, Server, ServiceTypeName, Subscription, WriteError,
+    dds::rustdds::Topic, Client, Context, ContextOptions, CreateError, MessageTypeName, Name, Node,
+    NodeName, NodeOptions, Publisher, QosProfile, RmwRequestId, Server, ServiceTypeName,
+    Subscription, WriteError,
 };
 
 use crate::{env, qos, shared::Shared, shared::SharedBuffer, RosArgs, RosError};
@@ -46,19 +47,22 @@ impl RosNode {
             });
         }
         let node_name = node_name(namespace, name)?;
-        let context =
-            Context::with_options(ContextOptions::new().domain_id(domain_id)).map_err(|e| {
-                RosError::Create {
-                    what: format!("DDS context on domain {domain_id}"),
-                    reason: e.to_string(),
-                }
-            })?;
+        let context = Context::with_options(ContextOptions::new().domain_id(domain_id))
+            .map_err(creating(format!("DDS context on domain {domain_id}")))?;
+        Self::on_context(context, node_name, namespace, name, options)
+    }
+
+    /// The node `node_name` (`namespace/name`, for errors) on `context`.
+    fn on_context(
+        context: Context,
+        node_name: NodeName,
+        namespace: &str,
+        name: &str,
+        options: NodeOptions,
+    ) -> Result<Self, RosError> {
         let node = context
             .new_node(node_name, options)
-            .map_err(|e| RosError::Create {
-                what: format!("node {namespace}/{name}"),
-                reason: e.to_string(),
-            })?;
+            .map_err(creating(format!("node {namespace}/{name}")))?;
         Ok(Self {
             spinner: None,
             node,
@@ -77,18 +81,7 @@ impl RosNode {
         options: NodeOptions,
     ) -> Result<Self, RosError> {
         let node_name = node_name(namespace, name)?;
-        let node = self
-            .context
-            .new_node(node_name, options)
-            .map_err(|e| RosError::Create {
-                what: format!("node {namespace}/{name}"),
-                reason: e.to_string(),
-            })?;
-        Ok(Self {
-            spinner: None,
-            node,
-            context: self.context.clone(),
-        })
+        Self::on_context(self.context.clone(), node_name, namespace, name, options)
     }
 
     /// A node on the domain of `ROS_DOMAIN_ID`, named `default_namespace /
@@ -183,21 +176,30 @@ impl RosNode {
         Ok((full, parsed))
     }
 
+    /// The topic `topic` of `M` with `qos`, resolved: its full name, the
+    /// DDS topic, and the error of creating `what` ("publisher on") on it.
+    fn topic<M: RosMessage>(
+        &self,
+        what: &str,
+        topic: &str,
+        qos: &QosProfile,
+    ) -> Result<(String, Topic, impl Fn(CreateError) -> RosError), RosError> {
+        let (full, name) = self.ros_name(topic)?;
+        let create = creating(format!("{what} {full} ({})", M::ros_name()));
+        let topic = self
+            .node
+            .create_topic(&name, message_type::<M>(), qos)
+            .map_err(&create)?;
+        Ok((full, topic, create))
+    }
+
     /// A publisher of `M` on `topic` with `qos` (see [`qos`](crate::qos)).
     pub fn publisher<M: RosMessage + ros2_client::Message>(
         &mut self,
         topic: &str,
         qos: &QosProfile,
     ) -> Result<RosPublisher<M>, RosError> {
-        let (full, name) = self.ros_name(topic)?;
-        let create = |e: ros2_client::CreateError| RosError::Create {
-            what: format!("publisher on {full} ({})", M::ros_name()),
-            reason: e.to_string(),
-        };
-        let topic = self
-            .node
-            .create_topic(&name, message_type::<M>(), qos)
-            .map_err(create)?;
+        let (full, topic, create) = self.topic::<M>("publisher on", topic, qos)?;
         let publisher = self
             .node
             .create_publisher::<Shared<M>>(&topic, Some(qos.clone()))
@@ -216,18 +218,23 @@ impl RosNode {
         topic: &str,
         qos: &QosProfile,
     ) -> Result<Subscription<M>, RosError> {
-        let (full, name) = self.ros_name(topic)?;
-        let create = |e: ros2_client::CreateError| RosError::Create {
-            what: format!("subscription to {full} ({})", M::ros_name()),
-            reason: e.to_string(),
-        };
-        let topic = self
-            .node
-            .create_topic(&name, message_type::<M>(), qos)
-            .map_err(create)?;
+        let (_, topic, create) = self.topic::<M>("subscription to", topic, qos)?;
         self.node
             .create_subscription::<M>(&topic, Some(qos.clone()))
             .map_err(create)
+    }
+
+    /// A server or client (`what`) of service `S` at `service`, made by
+    /// `create` from the resolved name and the service type.
+    fn service_endpoint<S: RosService, T>(
+        &mut self,
+        what: &str,
+        service: &str,
+        create: impl FnOnce(&mut Node, &Name, &ServiceTypeName) -> Result<T, CreateError>,
+    ) -> Result<T, RosError> {
+        let (full, name) = self.ros_name(service)?;
+        create(&mut self.node, &name, &service_type::<S>())
+            .map_err(creating(format!("{what} {full} ({})", S::ros_name())))
     }
 
     /// A server of service `S` at `service`, with the mapping and QoS that
@@ -238,19 +245,15 @@ impl RosNode {
         S::Request: ros2_client::Message + 'static,
         S::Response: ros2_client::Message + 'static,
     {
-        let (full, name) = self.ros_name(service)?;
-        self.node
-            .create_server::<S::Request, S::Response>(
+        self.service_endpoint::<S, _>("server", service, |node, name, ty| {
+            node.create_server(
                 qos::SERVICE_MAPPING,
-                &name,
-                &service_type::<S>(),
+                name,
+                ty,
                 qos::services(),
                 qos::services(),
             )
-            .map_err(|e| RosError::Create {
-                what: format!("server {full} ({})", S::ros_name()),
-                reason: e.to_string(),
-            })
+        })
     }
 
     /// A client of service `S` at `service`.
@@ -260,19 +263,15 @@ impl RosNode {
         S::Request: ros2_client::Message + 'static,
         S::Response: ros2_client::Message + 'static,
     {
-        let (full, name) = self.ros_name(service)?;
-        self.node
-            .create_client::<S::Request, S::Response>(
+        self.service_endpoint::<S, _>("client", service, |node, name, ty| {
+            node.create_client(
                 qos::SERVICE_MAPPING,
-                &name,
-                &service_type::<S>(),
+                name,
+                ty,
                 qos::services(),
                 qos::services(),
             )
-            .map_err(|e| RosError::Create {
-                what: format!("client {full} ({})", S::ros_name()),
-                reason: e.to_string(),
-            })
+        })
     }
 
     /// Stops the spinner and waits for its thread; the node leaves the graph
@@ -291,6 +290,14 @@ impl RosNode {
                 );
             }
         }
+    }
+}
+
+/// The error of the DDS layer failing to create `what`.
+fn creating<E: std::fmt::Display>(what: String) -> impl Fn(E) -> RosError {
+    move |e| RosError::Create {
+        what: what.clone(),
+        reason: e.to_string(),
     }
 }
 

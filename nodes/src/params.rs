@@ -423,7 +423,9 @@ pub struct Params {
 }
 
 impl Params {
-    fn record(&self, name: &str, value: &ParameterValue) {
+    /// Records an accepted value (what the set action does; tests call it
+    /// to stand for a `ros2 param set`).
+    pub(crate) fn record(&self, name: &str, value: &ParameterValue) {
         let mut values = self.inner.values.lock().unwrap();
         if values.get(name) != Some(value) {
             values.insert(name.to_owned(), value.clone());

@@ -9,9 +9,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ftc_core::config::TaskConfig;
-use ftc_core::controller::{IkBaseline, IkBaselineConfig, IkMode};
 use ftc_nodes::composed::ComposedLoop;
-use ftc_nodes::sim::{PandaSim, SimSettings, SteppingMode};
+use ftc_nodes::sim::SimSettings;
 
 #[path = "common/counting_alloc.rs"]
 mod counting_alloc;
@@ -21,22 +20,17 @@ static A: counting_alloc::Counting = counting_alloc::Counting;
 
 #[test]
 fn a_warm_composed_cycle_neither_allocates_nor_frees() {
-    let cfg = Arc::new(TaskConfig::shipped().unwrap());
-    let settings = SimSettings {
-        scenario: "no_fault".into(),
-        seed: 0,
-        mode: SteppingMode::Realtime,
-        watchdog_timeout: Duration::from_millis(500),
-        control_rate_hz: 1000.0,
-    };
-    let sim = PandaSim::new(Arc::clone(&cfg), &settings).unwrap();
-    let ik = IkBaseline::new(
-        IkMode::ClosedLoop,
-        IkBaselineConfig::shipped().unwrap(),
-        cfg,
+    // 1 kHz; the watchdog outlasts the ticks running ahead of the wall clock.
+    let mut lp = ComposedLoop::start(
+        &Arc::new(TaskConfig::shipped().unwrap()),
+        &SimSettings {
+            watchdog_timeout: Duration::from_millis(500),
+            control_rate_hz: 1000.0,
+            ..SimSettings::default()
+        },
+        "ik-closed-loop",
     )
     .unwrap();
-    let mut lp = ComposedLoop::new(sim, Box::new(ik), false);
     lp.hand_over();
     let period = Duration::from_millis(1);
     let t0 = Instant::now();

@@ -40,27 +40,21 @@ use std::{
 };
 
 use anyhow::{bail, Context as _};
-use ftc_core::{
-    config::TaskConfig,
-    controller::{Controller, IkBaseline, IkBaselineConfig, IkMode},
-};
+use ftc_core::{config::TaskConfig, controller::IkMode};
 use ftc_nodes::{
     composed::ComposedLoop,
     diagnostics::{KeyId, StatusId},
-    msgs::{
-        diagnostic_msgs::DiagnosticArray,
-        ftc_interfaces::{EpisodeStatus, InjectFault, LoadScenario, ResetEpisode},
-        sensor_msgs::JointState,
-        std_srvs::Trigger,
-    },
-    names::{self, panda_sim as endpoints},
-    panda_sim::{self as param, parameters as sim_parameters},
+    msgs::diagnostic_msgs::DiagnosticArray,
+    names::{self, panda_sim},
     qos,
     ros2_client::{NodeOptions, ParameterValue},
-    serve_pending,
-    sim::{LatencyHistogram, PandaSim, SimSettings, SteppingMode},
-    ClockPublisher, DiagnosticsBuilder, Level, ParamSpec, ParamTable, Params, RosArgs, RosNode,
-    RosPublisher, ShutdownFlag,
+    sim::{
+        endpoints::{warn_failed, SimPublishers, SimServices},
+        micros,
+        params::realtime_parameters,
+        LatencyHistogram, LatencyReport, PandaSim, SimSettings,
+    },
+    DiagnosticsBuilder, Level, ParamSpec, ParamTable, RosArgs, RosNode, RosPublisher, ShutdownFlag,
 };
 
 /// `/diagnostics` at least this often.
@@ -92,21 +86,10 @@ fn controller_parameters() -> ParamTable {
     .expect("the controller parameter table is valid")
 }
 
-/// `/panda_sim`'s table without `stepping_mode` (always realtime here).
-fn panda_sim_parameters() -> ParamTable {
-    let specs = sim_parameters()
-        .specs()
-        .iter()
-        .filter(|s| s.name() != param::STEPPING_MODE)
-        .cloned()
-        .collect();
-    ParamTable::new(specs).expect("a subset of the panda_sim table is valid")
-}
-
 fn main() -> anyhow::Result<()> {
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     let (own_args, ros_args) = RosArgs::from_process()?;
-    let (sim_table, ctl_table) = (panda_sim_parameters(), controller_parameters());
+    let (sim_table, ctl_table) = (realtime_parameters(), controller_parameters());
     match own_args.get(1).map(String::as_str) {
         None => {}
         Some("-h" | "--help") => {
@@ -134,58 +117,41 @@ fn main() -> anyhow::Result<()> {
         .partition(|(name, _)| ctl_table.spec(name).is_some());
     let (sim_options, sim_params) = sim_table.install(NodeOptions::new(), &sim_overrides)?;
     let (ctl_options, ctl_params) = ctl_table.install(NodeOptions::new(), &ctl_overrides)?;
-    let settings = settings(&sim_params);
+    let settings = SimSettings::from_params(&sim_params)?;
     let controller_name = ctl_params.string(CONTROLLER).unwrap_or_default();
 
     let cfg = Arc::new(TaskConfig::shipped().context("loading the task (assets/task.yaml)")?);
-    let (controller, oracle) = controller(&cfg, &controller_name)?;
     let controller_node_name = if controller_name.ends_with(".onnx") {
         names::ppo_policy::NODE
     } else {
         names::ik_baseline::NODE
     };
-    let sim = PandaSim::new(Arc::clone(&cfg), &settings).with_context(|| {
-        format!(
-            "starting the simulation with scenario {:?}",
-            settings.scenario
-        )
-    })?;
-    let mut lp = ComposedLoop::new(sim, controller, oracle);
+    let mut lp = ComposedLoop::start(&cfg, &settings, &controller_name)?;
 
-    let mut sim_node = RosNode::from_env("/", endpoints::NODE, &ros_args, sim_options)
+    let mut sim_node = RosNode::from_env("/", panda_sim::NODE, &ros_args, sim_options)
         .context("creating the /panda_sim node")?;
     let namespace = ros_args.namespace.as_deref().unwrap_or("/");
     let mut ctl_node = sim_node
         .sibling(namespace, controller_node_name, ctl_options)
         .context("creating the controller's node")?;
     let mut out = Outputs {
-        clock: ClockPublisher::new(&mut sim_node)?,
-        drawer: sim_node.publisher(endpoints::DRAWER_STATE, &qos::realtime_topic())?,
-        status: sim_node.publisher(endpoints::EPISODE_STATUS, &qos::realtime_topic())?,
-        joints: sim_node.publisher(names::JOINT_STATES, &qos::realtime_topic())?,
-        diagnostics: sim_node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
+        sim: SimPublishers::new(&mut sim_node)?,
         controller_diagnostics: ctl_node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
         controller_status: ControllerStatus::new(&ctl_node.fully_qualified_name()),
         last_diagnostics: Instant::now(),
     };
-    let inject = sim_node.server::<InjectFault>(endpoints::INJECT_FAULT)?;
-    let clear = sim_node.server::<Trigger>(endpoints::CLEAR_FAULTS)?;
-    let load = sim_node.server::<LoadScenario>(endpoints::LOAD_SCENARIO)?;
-    let reset = sim_node.server::<ResetEpisode>(endpoints::RESET_EPISODE)?;
+    let services = SimServices::new(&mut sim_node)?;
     sim_node.start_spinner()?;
     ctl_node.start_spinner()?;
     let shutdown = ShutdownFlag::install()?;
 
-    let mut period = Duration::from_secs_f64(1.0 / settings.control_rate_hz);
+    let mut period = settings.period();
     println!(
-        "ftc_composed ready: {} and {} ({}) on domain {}, realtime at {} Hz, scenario {:?}, seed {}",
+        "ftc_composed ready: {} and {} ({}) on domain {}, {settings}",
         sim_node.fully_qualified_name(),
         ctl_node.fully_qualified_name(),
         lp.controller().name(),
         sim_node.domain_id(),
-        settings.control_rate_hz,
-        settings.scenario,
-        settings.seed
     );
 
     lp.hand_over();
@@ -211,20 +177,12 @@ fn main() -> anyhow::Result<()> {
         if lp.sim_mut().take_events() || now >= out.last_diagnostics + DIAGNOSTICS_PERIOD {
             out.diagnostics(&mut lp, now);
         }
-        let mut announce = false;
-        for (name, value) in sim_params.take_changes() {
-            announce |= apply_parameter(lp.sim_mut(), &name, &value, &mut period);
+        let changed = lp.sim_mut().apply_parameters(&sim_params);
+        if let Some(new) = changed.period {
+            period = new;
         }
-        let sim = lp.sim_mut();
-        serve_pending(&inject, |req| sim.inject_fault(&req));
-        serve_pending(&clear, |_| sim.clear_faults());
-        serve_pending(&load, |req| sim.load_scenario(&req));
-        serve_pending(&reset, |req| {
-            let resp = sim.reset_episode(&req);
-            announce |= resp.success;
-            resp
-        });
-        if announce {
+        let new_episode = services.serve(lp.sim_mut());
+        if changed.publish_state || new_episode {
             lp.hand_over();
             out.state(lp.sim());
         }
@@ -237,28 +195,10 @@ fn main() -> anyhow::Result<()> {
         }
     }
     report_latency(&lp, &busy, overruns, started.elapsed());
-    drop((out, inject, clear, load, reset));
+    drop((out, services));
     ctl_node.shutdown();
     sim_node.shutdown();
     Ok(())
-}
-
-/// The controller by name: an IK mode, or a trained policy file checked
-/// against the shipped task and its version. Returns whether it is the
-/// fault-aware oracle (which gets the drivers' fault flags).
-fn controller(cfg: &Arc<TaskConfig>, name: &str) -> anyhow::Result<(Box<dyn Controller>, bool)> {
-    if name.ends_with(".onnx") {
-        let task_file = ftc_core::assets::asset("task.yaml");
-        let version = ftc_policy::task_version_of_file(&task_file)
-            .with_context(|| format!("hashing the task file {}", task_file.display()))?;
-        let policy = ftc_policy::OnnxPolicy::load(name, cfg, &version)
-            .with_context(|| format!("loading the policy {name:?}"))?;
-        let c = ftc_policy::PolicyController::new(policy, Arc::clone(cfg))?;
-        return Ok((Box::new(c), false));
-    }
-    let mode = IkMode::from_name(name)?;
-    let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
-    Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
 }
 
 /// The whole run's figures, one line on stdout for
@@ -267,36 +207,25 @@ fn controller(cfg: &Arc<TaskConfig>, name: &str) -> anyhow::Result<(Box<dyn Cont
 /// (`wake_*`) and the time of a whole pass: the cycle, publishing for
 /// observers, diagnostics, services and parameters (`pass_*`).
 fn report_latency(lp: &ComposedLoop, busy: &LatencyHistogram, overruns: u64, elapsed: Duration) {
-    let h = lp.sim().latency_histogram();
-    let w = lp.wake_lateness();
     let (missed, most_missed) = lp.missed_cycles();
-    let us = |d: Duration| d.as_secs_f64() * 1e6;
-    let steps = lp.cycles();
-    println!(
-        "ftc_composed latency: commands {} p50_us {:.0} p90_us {:.0} p99_us {:.0} p999_us {:.0} \
-         max_us {:.0} mean_us {:.1} over_500us {} missed_cycles {} most_missed_in_a_row {} \
-         steps {} overruns {} seconds {:.1} rate_hz {:.1} wake_p50_us {:.0} wake_p99_us {:.0} \
-         wake_max_us {:.0} pass_p50_us {:.0} pass_p99_us {:.0} pass_max_us {:.0} rejected {}",
-        h.count(),
-        us(h.quantile(0.5)),
-        us(h.quantile(0.9)),
-        us(h.quantile(0.99)),
-        us(h.quantile(0.999)),
-        us(h.max()),
-        us(h.mean()),
-        h.above(Duration::from_micros(500)),
-        missed,
-        most_missed,
-        steps,
+    let report = LatencyReport {
+        sense_act: lp.sim().latency_histogram(),
+        missed_cycles: missed,
+        most_missed_in_a_row: most_missed,
+        steps: lp.cycles(),
         overruns,
-        elapsed.as_secs_f64(),
-        steps as f64 / elapsed.as_secs_f64().max(1e-9),
-        us(w.quantile(0.5)),
-        us(w.quantile(0.99)),
-        us(w.max()),
-        us(busy.quantile(0.5)),
-        us(busy.quantile(0.99)),
-        us(busy.max()),
+        elapsed,
+    };
+    let w = lp.wake_lateness();
+    println!(
+        "ftc_composed latency: {report} wake_p50_us {:.0} wake_p99_us {:.0} wake_max_us {:.0} \
+         pass_p50_us {:.0} pass_p99_us {:.0} pass_max_us {:.0} rejected {}",
+        micros(w.quantile(0.5)),
+        micros(w.quantile(0.99)),
+        micros(w.max()),
+        micros(busy.quantile(0.5)),
+        micros(busy.quantile(0.99)),
+        micros(busy.max()),
         lp.rejected(),
     );
 }
@@ -345,11 +274,7 @@ impl ControllerStatus {
 
 /// The publishers, and when `/diagnostics` last went out.
 struct Outputs {
-    clock: ClockPublisher,
-    drawer: RosPublisher<JointState>,
-    status: RosPublisher<EpisodeStatus>,
-    joints: RosPublisher<JointState>,
-    diagnostics: RosPublisher<DiagnosticArray>,
+    sim: SimPublishers,
     controller_diagnostics: RosPublisher<DiagnosticArray>,
     controller_status: ControllerStatus,
     last_diagnostics: Instant,
@@ -359,78 +284,19 @@ impl Outputs {
     /// The state of this step for observers: clock, drawer, episode
     /// status, and the joint states last (as `/panda_sim` publishes them).
     fn state(&mut self, sim: &PandaSim) {
-        let results = [
-            self.clock.publish(sim.clock().now()),
-            self.drawer.publish(sim.drawer_state()),
-            self.status.publish(sim.episode_status()),
-            self.joints.publish(sim.joint_states()),
-        ];
-        for r in results {
-            if let Err(e) = r {
-                log::warn!("{e}");
-            }
-        }
+        warn_failed(self.sim.publish_state(sim));
     }
 
     fn diagnostics(&mut self, lp: &mut ComposedLoop, now: Instant) {
         lp.sim_mut().update_diagnostics(now);
         self.controller_status.update(lp);
-        let results = [
-            self.diagnostics.publish(lp.sim().diagnostics().buffer()),
-            self.controller_diagnostics
-                .publish(self.controller_status.builder.buffer()),
-        ];
-        for r in results {
-            if let Err(e) = r {
-                log::warn!("{e}");
-            }
+        self.sim.publish_diagnostics(lp.sim());
+        if let Err(e) = self
+            .controller_diagnostics
+            .publish(self.controller_status.builder.buffer())
+        {
+            log::warn!("{e}");
         }
         self.last_diagnostics = now;
-    }
-}
-
-/// The start-up settings from `/panda_sim`'s parameters.
-fn settings(params: &Params) -> SimSettings {
-    SimSettings {
-        scenario: params.string(param::SCENARIO).unwrap_or_default(),
-        seed: param::seed_from_param(params.i64(param::SEED).unwrap_or(0)),
-        mode: SteppingMode::Realtime,
-        watchdog_timeout: Duration::from_secs_f64(
-            params.f64(param::WATCHDOG_TIMEOUT_S).unwrap_or(0.5),
-        ),
-        control_rate_hz: params.f64(param::CONTROL_RATE_HZ).unwrap_or(60.0),
-    }
-}
-
-/// Applies an accepted change of a `/panda_sim` parameter (the table has
-/// checked its value), between steps. Returns whether a new episode started.
-fn apply_parameter(
-    sim: &mut PandaSim,
-    name: &str,
-    value: &ParameterValue,
-    period: &mut Duration,
-) -> bool {
-    log::info!("parameter {name} = {value:?}");
-    match (name, value) {
-        (param::CONTROL_RATE_HZ, ParameterValue::Double(hz)) => {
-            *period = Duration::from_secs_f64(1.0 / hz);
-            sim.set_control_rate(*hz);
-            false
-        }
-        (param::SCENARIO, ParameterValue::String(s)) => {
-            if let Err(e) = sim.set_scenario_param(s) {
-                log::error!("scenario parameter {s:?} not loaded: {e}");
-            }
-            false
-        }
-        (param::SEED, ParameterValue::Integer(seed)) => {
-            sim.reset(param::seed_from_param(*seed));
-            true
-        }
-        (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {
-            sim.set_watchdog_timeout(Duration::from_secs_f64(*s));
-            false
-        }
-        _ => false,
     }
 }

@@ -44,18 +44,15 @@ use std::{
 use anyhow::{bail, Context as _};
 use ftc_core::config::TaskConfig;
 use ftc_nodes::{
-    msgs::{
-        ftc_interfaces::{EpisodeStatus, InjectFault, LoadScenario, ResetEpisode},
-        sensor_msgs::JointState,
-        std_srvs::Trigger,
-    },
-    names::{self, panda_sim as endpoints},
-    panda_sim::{self as param, parameters},
+    names::panda_sim,
     qos,
-    ros2_client::{NodeOptions, ParameterValue, Subscription},
-    serve_pending,
-    sim::{CommandOutcome, JointCommand, PandaSim, SimSettings, SteppingMode},
-    ClockPublisher, Params, RosArgs, RosNode, RosPublisher, ShutdownFlag,
+    ros2_client::{NodeOptions, Subscription},
+    sim::{
+        endpoints::{warn_failed, SimPublishers, SimServices},
+        params::parameters,
+        CommandOutcome, JointCommand, LatencyReport, PandaSim, SimSettings, SteppingMode,
+    },
+    RosArgs, RosNode, ShutdownFlag,
 };
 
 /// Longest wait without looking at services, parameters and the shutdown flag.
@@ -90,7 +87,7 @@ fn main() -> anyhow::Result<()> {
         ),
     }
     let (options, params) = table.install(NodeOptions::new(), &ros_args.parameters)?;
-    let settings = settings(&params)?;
+    let settings = SimSettings::from_params(&params)?;
 
     let cfg = Arc::new(TaskConfig::shipped().context("loading the task (assets/task.yaml)")?);
     let mut sim = PandaSim::new(cfg, &settings).with_context(|| {
@@ -101,33 +98,22 @@ fn main() -> anyhow::Result<()> {
     })?;
 
     let mut node =
-        RosNode::from_env("/", endpoints::NODE, &ros_args, options).context("creating the node")?;
+        RosNode::from_env("/", panda_sim::NODE, &ros_args, options).context("creating the node")?;
     let mut out = Outputs {
-        clock: ClockPublisher::new(&mut node)?,
-        drawer: node.publisher(endpoints::DRAWER_STATE, &qos::realtime_topic())?,
-        status: node.publisher(endpoints::EPISODE_STATUS, &qos::realtime_topic())?,
-        joints: node.publisher(names::JOINT_STATES, &qos::realtime_topic())?,
-        diagnostics: node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
+        publishers: SimPublishers::new(&mut node)?,
         last_state: Instant::now(),
         last_diagnostics: Instant::now(),
     };
-    let commands = node.subscription::<JointCommand>(endpoints::COMMANDS, &qos::topic_default())?;
-    let inject = node.server::<InjectFault>(endpoints::INJECT_FAULT)?;
-    let clear = node.server::<Trigger>(endpoints::CLEAR_FAULTS)?;
-    let load = node.server::<LoadScenario>(endpoints::LOAD_SCENARIO)?;
-    let reset = node.server::<ResetEpisode>(endpoints::RESET_EPISODE)?;
+    let commands = node.subscription::<JointCommand>(panda_sim::COMMANDS, &qos::topic_default())?;
+    let services = SimServices::new(&mut node)?;
     node.start_spinner()?;
     let shutdown = ShutdownFlag::install()?;
 
-    let mut period = Duration::from_secs_f64(1.0 / settings.control_rate_hz);
+    let mut period = settings.period();
     println!(
-        "panda_sim ready: {} on domain {}, {} at {} Hz, scenario {:?}, seed {}",
+        "panda_sim ready: {} on domain {}, {settings}",
         node.fully_qualified_name(),
         node.domain_id(),
-        settings.mode.as_str(),
-        settings.control_rate_hz,
-        settings.scenario,
-        settings.seed
     );
 
     // The initial state, once, so a lockstep controller can answer.
@@ -140,19 +126,17 @@ fn main() -> anyhow::Result<()> {
     while !shutdown.requested() {
         let pass_start = Instant::now();
         // Parameters and services: between steps, never inside one.
-        let mut announce = false;
-        for (name, value) in params.take_changes() {
-            announce |= apply_parameter(&mut sim, &name, &value, &mut period, &mut next_tick);
+        let changed = sim.apply_parameters(&params);
+        if let Some(new) = changed.period {
+            // At once: the next tick comes one new period after the last one.
+            next_tick = next_tick.checked_sub(period).unwrap_or(next_tick) + new;
+            period = new;
         }
-        serve_pending(&inject, |req| sim.inject_fault(&req));
-        serve_pending(&clear, |_| sim.clear_faults());
-        serve_pending(&load, |req| sim.load_scenario(&req));
-        serve_pending(&reset, |req| {
-            let resp = sim.reset_episode(&req);
-            announce |= resp.success;
-            resp
-        });
-        if announce {
+        if changed.mode_changed {
+            next_tick = Instant::now() + period;
+        }
+        let new_episode = services.serve(&mut sim);
+        if changed.publish_state || new_episode {
             out.state(&mut sim);
         }
 
@@ -241,7 +225,7 @@ fn main() -> anyhow::Result<()> {
     report_latency(&sim, steps, overruns, started.elapsed());
     // Every entity goes before the node and its context, so DDS removes
     // them cleanly and the node leaves the graph at once.
-    drop((out, commands, inject, clear, load, reset));
+    drop((out, commands, services));
     node.shutdown();
     Ok(())
 }
@@ -254,65 +238,38 @@ fn main() -> anyhow::Result<()> {
 /// longest run, the steps the loop itself overran (skipped ahead), and the
 /// achieved step rate.
 fn report_latency(sim: &PandaSim, steps: u64, overruns: u64, elapsed: Duration) {
-    let h = sim.latency_histogram();
-    let us = |d: Duration| d.as_secs_f64() * 1e6;
-    println!(
-        "panda_sim latency: commands {} p50_us {:.0} p90_us {:.0} p99_us {:.0} p999_us {:.0} \
-         max_us {:.0} mean_us {:.1} over_500us {} missed_cycles {} most_missed_in_a_row {} \
-         steps {} overruns {} seconds {:.1} rate_hz {:.1}",
-        h.count(),
-        us(h.quantile(0.5)),
-        us(h.quantile(0.9)),
-        us(h.quantile(0.99)),
-        us(h.quantile(0.999)),
-        us(h.max()),
-        us(h.mean()),
-        h.above(Duration::from_micros(500)),
-        sim.missed_cycles(),
-        sim.most_missed_in_a_row(),
+    let report = LatencyReport {
+        sense_act: sim.latency_histogram(),
+        missed_cycles: sim.missed_cycles(),
+        most_missed_in_a_row: sim.most_missed_in_a_row(),
         steps,
         overruns,
-        elapsed.as_secs_f64(),
-        steps as f64 / elapsed.as_secs_f64().max(1e-9),
-    );
+        elapsed,
+    };
+    println!("panda_sim latency: {report}");
 }
 
 /// The publishers, and when they last published.
 struct Outputs {
-    clock: ClockPublisher,
-    drawer: RosPublisher<JointState>,
-    status: RosPublisher<EpisodeStatus>,
-    joints: RosPublisher<JointState>,
-    diagnostics: RosPublisher<ftc_nodes::msgs::diagnostic_msgs::DiagnosticArray>,
+    publishers: SimPublishers,
     last_state: Instant,
     last_diagnostics: Instant,
 }
 
 impl Outputs {
-    /// The state of this step: clock, drawer, episode status, and the joint
-    /// states last.
+    /// The state of this step (clock, drawer, episode status, and the joint
+    /// states last), its hand-over timed for the sense→act latency.
     fn state(&mut self, sim: &mut PandaSim) {
-        let results = [
-            self.clock.publish(sim.clock().now()),
-            self.drawer.publish(sim.drawer_state()),
-            self.status.publish(sim.episode_status()),
-            self.joints.publish(sim.joint_states()),
-        ];
+        let results = self.publishers.publish_state(sim);
         let now = Instant::now();
         sim.state_published(now);
         self.last_state = now;
-        for r in results {
-            if let Err(e) = r {
-                log::warn!("{e}");
-            }
-        }
+        warn_failed(results);
     }
 
     fn diagnostics(&mut self, sim: &mut PandaSim, now: Instant) {
         sim.update_diagnostics(now);
-        if let Err(e) = self.diagnostics.publish(sim.diagnostics().buffer()) {
-            log::warn!("{e}");
-        }
+        self.publishers.publish_diagnostics(sim);
         self.last_diagnostics = now;
     }
 }
@@ -340,66 +297,4 @@ fn wait_for_command(
             None
         },
     ))
-}
-
-/// The start-up settings from the parameters.
-fn settings(params: &Params) -> anyhow::Result<SimSettings> {
-    let mode = params.string(param::STEPPING_MODE).unwrap_or_default();
-    Ok(SimSettings {
-        scenario: params.string(param::SCENARIO).unwrap_or_default(),
-        seed: param::seed_from_param(params.i64(param::SEED).unwrap_or(0)),
-        mode: SteppingMode::parse(&mode)
-            .with_context(|| format!("stepping_mode {mode:?} is not realtime or lockstep"))?,
-        watchdog_timeout: Duration::from_secs_f64(
-            params.f64(param::WATCHDOG_TIMEOUT_S).unwrap_or(0.5),
-        ),
-        control_rate_hz: params.f64(param::CONTROL_RATE_HZ).unwrap_or(60.0),
-    })
-}
-
-/// Applies an accepted parameter change (the table has checked its value).
-/// Returns whether the state should be published at once (a new episode or
-/// a switch to lockstep).
-fn apply_parameter(
-    sim: &mut PandaSim,
-    name: &str,
-    value: &ParameterValue,
-    period: &mut Duration,
-    next_tick: &mut Instant,
-) -> bool {
-    log::info!("parameter {name} = {value:?}");
-    match (name, value) {
-        (param::CONTROL_RATE_HZ, ParameterValue::Double(hz)) => {
-            // At once: the next tick comes one new period after the last one.
-            let new = Duration::from_secs_f64(1.0 / hz);
-            *next_tick = next_tick.checked_sub(*period).unwrap_or(*next_tick) + new;
-            *period = new;
-            sim.set_control_rate(*hz);
-            false
-        }
-        (param::STEPPING_MODE, ParameterValue::String(s)) => match SteppingMode::parse(s) {
-            Some(mode) => {
-                sim.set_mode(mode);
-                *next_tick = Instant::now() + *period;
-                mode == SteppingMode::Lockstep
-            }
-            None => false,
-        },
-        (param::SCENARIO, ParameterValue::String(s)) => {
-            if let Err(e) = sim.set_scenario_param(s) {
-                log::error!("scenario parameter {s:?} not loaded: {e}");
-            }
-            false
-        }
-        (param::SEED, ParameterValue::Integer(seed)) => {
-            // A new seed starts a new episode with it, as reset_episode does.
-            sim.reset(param::seed_from_param(*seed));
-            true
-        }
-        (param::WATCHDOG_TIMEOUT_S, ParameterValue::Double(s)) => {
-            sim.set_watchdog_timeout(Duration::from_secs_f64(*s));
-            false
-        }
-        _ => false,
-    }
 }

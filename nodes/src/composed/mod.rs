@@ -14,15 +14,42 @@
 //! from DDS would be). So the sense→act latency is measured by the same
 //! code, at the same two points, as between processes.
 
-use std::time::{Duration, Instant};
+use std::{
+    sync::Arc,
+    time::{Duration, Instant},
+};
 
+use anyhow::Context as _;
 use ftc_core::{
-    controller::{Controller, ControllerInput},
+    config::TaskConfig,
+    controller::{Controller, ControllerInput, IkBaseline, IkBaselineConfig, IkMode},
     driver::DriverHealth,
     physics::NUM_JOINTS,
 };
 
-use crate::sim::{CommandOutcome, JointCommand, LatencyHistogram, PandaSim};
+use crate::sim::{CommandOutcome, JointCommand, LatencyHistogram, PandaSim, SimSettings};
+
+/// The controller by name: an IK mode (`ik`, `ik-closed-loop`, ...), or the
+/// path of a trained policy (`*.onnx`) checked against the shipped task file
+/// and its version. Returns whether it is the fault-aware oracle (which
+/// gets the drivers' fault flags).
+pub fn controller_by_name(
+    cfg: &Arc<TaskConfig>,
+    name: &str,
+) -> anyhow::Result<(Box<dyn Controller>, bool)> {
+    if name.ends_with(".onnx") {
+        let task_file = ftc_core::assets::asset("task.yaml");
+        let version = ftc_policy::task_version_of_file(&task_file)
+            .with_context(|| format!("hashing the task file {}", task_file.display()))?;
+        let policy = ftc_policy::OnnxPolicy::load(name, cfg, &version)
+            .with_context(|| format!("loading the policy {name:?}"))?;
+        let c = ftc_policy::PolicyController::new(policy, Arc::clone(cfg))?;
+        return Ok((Box::new(c), false));
+    }
+    let mode = IkMode::from_name(name)?;
+    let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
+    Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
+}
 
 /// The simulator and its controller, stepped together.
 pub struct ComposedLoop {
@@ -46,6 +73,24 @@ pub struct ComposedLoop {
 }
 
 impl ComposedLoop {
+    /// The simulator of `cfg` with `settings`, driven by the controller
+    /// named `controller` (see [`controller_by_name`]). Call
+    /// [`hand_over`](Self::hand_over) once before the first tick.
+    pub fn start(
+        cfg: &Arc<TaskConfig>,
+        settings: &SimSettings,
+        controller: &str,
+    ) -> anyhow::Result<Self> {
+        let (controller, oracle) = controller_by_name(cfg, controller)?;
+        let sim = PandaSim::new(Arc::clone(cfg), settings).with_context(|| {
+            format!(
+                "starting the simulation with scenario {:?}",
+                settings.scenario
+            )
+        })?;
+        Ok(Self::new(sim, controller, oracle))
+    }
+
     /// `controller` driving `sim`. Call [`hand_over`](Self::hand_over)
     /// once before the first tick so the first step already has a command.
     pub fn new(sim: PandaSim, controller: Box<dyn Controller>, oracle: bool) -> Self {
@@ -154,28 +199,18 @@ impl ComposedLoop {
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
-
-    use ftc_core::{
-        config::TaskConfig,
-        controller::{IkBaseline, IkBaselineConfig, IkMode},
-    };
-
     use super::*;
-    use crate::sim::{SimSettings, SteppingMode};
 
+    /// At 1 kHz, with a watchdog long enough for ticks that run ahead of
+    /// the wall clock.
     fn composed(mode: IkMode) -> ComposedLoop {
-        let cfg = Arc::new(TaskConfig::shipped().unwrap());
         let settings = SimSettings {
-            scenario: "no_fault".into(),
-            seed: 0,
-            mode: SteppingMode::Realtime,
             watchdog_timeout: Duration::from_millis(500),
             control_rate_hz: 1000.0,
+            ..SimSettings::default()
         };
-        let sim = PandaSim::new(Arc::clone(&cfg), &settings).unwrap();
-        let ik = IkBaseline::new(mode, IkBaselineConfig::shipped().unwrap(), cfg).unwrap();
-        ComposedLoop::new(sim, Box::new(ik), mode == IkMode::FaultAwareOracle)
+        let cfg = Arc::new(TaskConfig::shipped().unwrap());
+        ComposedLoop::start(&cfg, &settings, mode.name()).unwrap()
     }
 
     /// The in-memory loop is the simulator's own: with the closed-loop IK

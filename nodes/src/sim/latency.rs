@@ -2,12 +2,12 @@
 //! the recent ones (for `/diagnostics`) and a histogram of all of them since
 //! start (for the benchmark, `scripts/bench_latency.sh`).
 
-use std::time::Duration;
+use std::{fmt, time::Duration};
 
 /// Capacity of [`LatencyWindow`].
 pub const WINDOW: usize = 256;
 
-/// The last [`WINDOW`] latencies, in ms.
+/// The last `WINDOW` (256) latencies, in ms.
 #[derive(Clone, Debug)]
 pub struct LatencyWindow {
     ms: [f64; WINDOW],
@@ -146,6 +146,56 @@ impl LatencyHistogram {
     }
 }
 
+/// The keys of a whole run's `… latency:` line that
+/// `scripts/bench_latency.sh` reads, shared by the node binaries: the
+/// sense→act latencies (in µs, quantiles to 1 µs), the missed cycles and
+/// their longest run, the steps the loop overran, and the achieved rate.
+pub struct LatencyReport<'a> {
+    /// Every timed command since start.
+    pub sense_act: &'a LatencyHistogram,
+    /// Cycles that went without a new command.
+    pub missed_cycles: u64,
+    /// The most of them in a row.
+    pub most_missed_in_a_row: u64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps the loop itself overran (skipped ahead).
+    pub overruns: u64,
+    /// Wall-clock time of the run.
+    pub elapsed: Duration,
+}
+
+/// A duration in µs.
+pub fn micros(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+impl fmt::Display for LatencyReport<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let h = self.sense_act;
+        write!(
+            f,
+            "commands {} p50_us {:.0} p90_us {:.0} p99_us {:.0} p999_us {:.0} max_us {:.0} \
+             mean_us {:.1} over_500us {} missed_cycles {} most_missed_in_a_row {} steps {} \
+             overruns {} seconds {:.1} rate_hz {:.1}",
+            h.count(),
+            micros(h.quantile(0.5)),
+            micros(h.quantile(0.9)),
+            micros(h.quantile(0.99)),
+            micros(h.quantile(0.999)),
+            micros(h.max()),
+            micros(h.mean()),
+            h.above(Duration::from_micros(500)),
+            self.missed_cycles,
+            self.most_missed_in_a_row,
+            self.steps,
+            self.overruns,
+            self.elapsed.as_secs_f64(),
+            self.steps as f64 / self.elapsed.as_secs_f64().max(1e-9),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,6 +234,28 @@ mod tests {
         assert!(
             (mean - (500.5e-6 * 1000.0 + 0.05) / 1001.0).abs() < 1e-6,
             "{mean}"
+        );
+    }
+
+    #[test]
+    fn the_report_line_has_the_benchmarks_keys() {
+        let mut h = LatencyHistogram::default();
+        h.push(Duration::from_micros(100));
+        let line = LatencyReport {
+            sense_act: &h,
+            missed_cycles: 2,
+            most_missed_in_a_row: 1,
+            steps: 120,
+            overruns: 0,
+            elapsed: Duration::from_secs(2),
+        }
+        .to_string();
+        assert!(line.starts_with("commands 1 p50_us "), "{line}");
+        assert!(
+            line.ends_with(
+                "missed_cycles 2 most_missed_in_a_row 1 steps 120 overruns 0 seconds 2.0 rate_hz 60.0"
+            ),
+            "{line}"
         );
     }
 }

@@ -33,12 +33,12 @@ use ftc_msgs::{
 
 use super::{
     command::{CommandError, JointCommand},
-    faults::{fault_status, joint_fault, Active, Configured},
+    faults::{Active, Configured},
     latency::{LatencyHistogram, LatencyWindow},
 };
 use crate::{
     diagnostics::{overwrite, KeyId, StatusId},
-    faults::parse_inject_fault,
+    faults::{fault_status, parse_inject_fault},
     DiagnosticsBuilder, Level, SharedBuffer, SimClock,
 };
 
@@ -362,7 +362,7 @@ impl PandaSim {
         self.step(targets.as_ref());
     }
 
-    /// One lockstep step, for a command just given to [`on_command`]
+    /// One lockstep step, for a command just given to [`on_command`](Self::on_command)
     /// (Self::on_command): its targets if accepted, else the previous ones.
     pub fn step_lockstep(&mut self) {
         let targets = self.latest;
@@ -435,7 +435,7 @@ impl PandaSim {
                 }
             }
         };
-        let fault = joint_fault(&cmd);
+        let fault = cmd.fault;
         if let Err(e) = self.env.set_fault(cmd.joint_index, Some(fault)) {
             return InjectFaultResponse {
                 success: false,
@@ -833,7 +833,7 @@ fn unit(joint: usize) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::node::{bound_message, MAX_RESPONSE_MESSAGE};
+    use crate::node::MAX_RESPONSE_MESSAGE;
     use ftc_msgs::diagnostic_msgs::DiagnosticStatus;
 
     fn settings(mode: SteppingMode) -> SimSettings {
@@ -996,27 +996,18 @@ mod tests {
             schedule: "always".into(),
             ..InjectFaultRequest::default()
         });
-        // As serve_pending sends it.
+        // As serve_pending sends it (the cut itself is tested in crate::node).
         resp.bound();
-        assert!(!resp.success);
+        let m = &resp.message;
+        assert!(!resp.success && m.len() <= MAX_RESPONSE_MESSAGE, "{m}");
         assert!(
-            resp.message.len() <= MAX_RESPONSE_MESSAGE,
-            "{}",
-            resp.message.len()
+            m.starts_with("unknown joint \"éé") && m.ends_with(" bytes in all)"),
+            "{m}"
         );
-        assert!(
-            resp.message.starts_with("unknown joint \"éé"),
-            "{}",
-            resp.message
-        );
-        assert!(resp.message.ends_with(" bytes in all)"), "{}", resp.message);
         let path = format!("/tmp/{}/x.yaml", "d".repeat(2000));
         let mut resp = s.load_scenario(&LoadScenarioRequest { scenario: path });
         resp.bound();
         assert!(!resp.success && resp.message.len() <= MAX_RESPONSE_MESSAGE);
-        let mut short = "a short answer".to_owned();
-        bound_message(&mut short);
-        assert_eq!(short, "a short answer");
     }
 
     #[test]
