@@ -13,15 +13,17 @@
 //! completion time), not the grasp and speed statistics the in-process
 //! evaluation computes from the scene; those columns are in-process only.
 
-use std::{path::PathBuf, sync::Arc, time::Instant};
+use std::{path::Path, sync::Arc, time::Instant};
 
 use anyhow::{bail, Context as _, Result};
-use ftc_core::{config::TaskConfig, eval, fault::derive_seed};
+use ftc_core::{config::TaskConfig, eval::SuccessSummary, fault::derive_seed};
 use ftc_nodes::{
     launch::{self, ControllerChoice, DomainChoice, EpisodeSpec, LaunchOptions, Outcome, Stepping},
     ShutdownFlag,
 };
 use serde::Serialize;
+
+use crate::report::{eval_json, write, EvalArgs};
 
 /// One episode over the graph.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -39,47 +41,29 @@ pub struct GraphEpisode {
 pub struct GraphRow {
     /// Scenario name (or file) as the simulator got it.
     pub scenario: String,
-    /// Episodes run.
-    pub episodes: usize,
-    /// Successful episodes.
-    pub successes: usize,
-    /// successes / episodes.
-    pub success_rate: f64,
-    /// Lower end of the 95 % Wilson interval.
-    pub ci95_low: f64,
-    /// Upper end of the 95 % Wilson interval.
-    pub ci95_high: f64,
-    /// Mean completion time of the successes, s (NaN if none).
-    pub mean_completion_s: f64,
+    /// Episodes, successes, success rate with its interval, mean completion time.
+    #[serde(flatten)]
+    pub summary: SuccessSummary,
     /// Every episode.
     pub outcomes: Vec<GraphEpisode>,
 }
 
-/// Options of `ftc eval --graph`.
-pub struct GraphEvalArgs {
-    pub controller: String,
-    /// Scenario names or files, as the simulator takes them.
-    pub scenarios: Vec<String>,
-    pub episodes: usize,
-    pub seed: u64,
-    pub bin_dir: PathBuf,
-    pub json: Option<PathBuf>,
-    pub md: Option<PathBuf>,
-    /// Also run in-process and require the same outcome for every episode.
-    pub compare: bool,
-}
-
-/// Runs the evaluation over the graph; prints the table (and, with
-/// `compare`, the agreement with the in-process run).
-pub fn graph_eval(cfg: &Arc<TaskConfig>, a: GraphEvalArgs) -> Result<Vec<GraphRow>> {
-    if a.episodes == 0 || a.scenarios.is_empty() {
+/// Runs `ftc eval --graph` with the options `a`: `scenarios` are the
+/// scenario names or files as the simulator takes them, `bin_dir` where the
+/// node binaries are. Prints the table (and, with `--compare`, the
+/// agreement with the in-process run).
+pub fn graph_eval(
+    cfg: &Arc<TaskConfig>,
+    a: &EvalArgs,
+    scenarios: &[String],
+    bin_dir: &Path,
+) -> Result<Vec<GraphRow>> {
+    if a.episodes == 0 || scenarios.is_empty() {
         bail!("nothing to evaluate: --episodes must be > 0 and --scenarios not empty");
     }
     let choice = ControllerChoice::parse(&a.controller)?;
-    launch::check_binaries(&a.bin_dir, &choice)
-        .context("ftc eval --graph runs the node binaries")?;
-    let specs: Vec<EpisodeSpec> = a
-        .scenarios
+    launch::check_binaries(bin_dir, &choice).context("ftc eval --graph runs the node binaries")?;
+    let specs: Vec<EpisodeSpec> = scenarios
         .iter()
         .flat_map(|sc| {
             (0..a.episodes).map(move |i| EpisodeSpec {
@@ -88,7 +72,12 @@ pub fn graph_eval(cfg: &Arc<TaskConfig>, a: GraphEvalArgs) -> Result<Vec<GraphRo
             })
         })
         .collect();
-    let mut opts = LaunchOptions::new(a.bin_dir.clone(), choice, &specs[0].scenario, specs[0].seed);
+    let mut opts = LaunchOptions::new(
+        bin_dir.to_owned(),
+        choice,
+        &specs[0].scenario,
+        specs[0].seed,
+    );
     opts.stepping = Stepping::Lockstep;
     opts.domain = DomainChoice::FromEnv;
     opts.episode_steps = cfg.timing.episode_steps;
@@ -107,7 +96,7 @@ pub fn graph_eval(cfg: &Arc<TaskConfig>, a: GraphEvalArgs) -> Result<Vec<GraphRo
         );
     }
     let mut rows = Vec::new();
-    for (k, sc) in a.scenarios.iter().enumerate() {
+    for (k, sc) in scenarios.iter().enumerate() {
         let outcomes: Vec<GraphEpisode> = report.episodes[k * a.episodes..(k + 1) * a.episodes]
             .iter()
             .map(|e| GraphEpisode {
@@ -120,20 +109,10 @@ pub fn graph_eval(cfg: &Arc<TaskConfig>, a: GraphEvalArgs) -> Result<Vec<GraphRo
             })
             .collect();
         let successes = outcomes.iter().filter(|o| o.success).count();
-        let (lo, hi) = eval::wilson_interval(successes, outcomes.len());
         let times: Vec<f64> = outcomes.iter().filter_map(|o| o.completion_s).collect();
         rows.push(GraphRow {
             scenario: sc.clone(),
-            episodes: outcomes.len(),
-            successes,
-            success_rate: successes as f64 / outcomes.len() as f64,
-            ci95_low: lo,
-            ci95_high: hi,
-            mean_completion_s: if times.is_empty() {
-                f64::NAN
-            } else {
-                times.iter().sum::<f64>() / times.len() as f64
-            },
+            summary: SuccessSummary::of(outcomes.len(), successes, &times),
             outcomes,
         });
     }
@@ -143,13 +122,14 @@ pub fn graph_eval(cfg: &Arc<TaskConfig>, a: GraphEvalArgs) -> Result<Vec<GraphRo
         a.controller
     );
     for r in &rows {
+        let s = &r.summary;
         table.push_str(&format!(
             "| {} | {:.1} [{:.1}, {:.1}] | {:.2} |\n",
             r.scenario,
-            100.0 * r.success_rate,
-            100.0 * r.ci95_low,
-            100.0 * r.ci95_high,
-            r.mean_completion_s
+            100.0 * s.success_rate,
+            100.0 * s.ci95_low,
+            100.0 * s.ci95_high,
+            s.mean_completion_s
         ));
     }
     print!("{table}");
@@ -160,48 +140,34 @@ pub fn graph_eval(cfg: &Arc<TaskConfig>, a: GraphEvalArgs) -> Result<Vec<GraphRo
         report.steps_per_s().unwrap_or(0.0)
     );
     if let Some(p) = &a.md {
-        std::fs::write(p, &table).with_context(|| format!("writing {}", p.display()))?;
+        write(p, &table)?;
     }
     if let Some(p) = &a.json {
-        let doc = serde_json::json!({
-            "controller": a.controller,
-            "via": "ros2-graph-lockstep",
-            "seed": a.seed,
-            "episodes": a.episodes,
-            "wall_s": secs,
-            "episodes_per_s": n as f64 / secs,
-            "scenarios": rows,
-        });
-        std::fs::write(p, serde_json::to_string_pretty(&doc)?)
-            .with_context(|| format!("writing {}", p.display()))?;
+        write(
+            p,
+            &eval_json(a, Some("ros2-graph-lockstep"), secs, n, &rows)?,
+        )?;
     }
     if a.compare {
-        compare_with_in_process(cfg, &a, &rows)?;
+        compare_with_in_process(cfg, a, scenarios, &rows)?;
     }
     Ok(rows)
 }
 
-/// Runs the same episodes in-process and fails on the first one whose
-/// outcome or completion time differs.
+/// Runs the same episodes (of `scenarios`) in-process and fails on the
+/// first one whose outcome or completion time differs.
 fn compare_with_in_process(
     cfg: &Arc<TaskConfig>,
-    a: &GraphEvalArgs,
+    a: &EvalArgs,
+    scenarios: &[String],
     rows: &[GraphRow],
 ) -> Result<()> {
-    let scenarios = a
-        .scenarios
+    let scenarios = scenarios
         .iter()
         .map(|s| crate::scenario(cfg, s))
         .collect::<Result<Vec<_>>>()?;
     let spec = crate::report::controller_spec(cfg, &a.controller)?;
-    let local = eval::evaluate(
-        cfg,
-        spec.make.as_ref(),
-        spec.oracle,
-        &scenarios,
-        a.episodes,
-        a.seed,
-    )?;
+    let local = spec.evaluate(cfg, &scenarios, a.episodes, a.seed)?;
     let mut same = 0;
     for (g, l) in rows.iter().zip(&local) {
         for (ge, le) in g.outcomes.iter().zip(&l.outcomes) {

@@ -61,81 +61,11 @@ enum Command {
         trace: Option<PathBuf>,
     },
     /// Evaluates a controller over fault scenarios (the paper's table).
-    Eval {
-        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a policy file (*.onnx)
-        #[arg(long, default_value = "ik")]
-        controller: String,
-        /// `paper` (the five scenarios of the paper) or a comma-separated list of names/files.
-        #[arg(long, default_value = "paper")]
-        scenarios: String,
-        /// Move the faults to this joint, a comma-separated list, or `all`
-        /// (each scenario once per arm joint); default: as in the scenario files (panda_joint3).
-        #[arg(long, visible_alias = "joints")]
-        fault_joint: Option<String>,
-        /// Replace the fault model: paper | locked | limp | weak | weak:S | stuck_at:V.
-        #[arg(long)]
-        fault_model: Option<String>,
-        /// Episodes per scenario.
-        #[arg(long, default_value_t = 100)]
-        episodes: usize,
-        /// Base seed.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Write the results as JSON here.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Write the table as CSV here.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Write the table as Markdown here.
-        #[arg(long)]
-        md: Option<PathBuf>,
-        /// Run over the ROS 2 graph instead (panda_sim in lockstep and the
-        /// controller node as separate processes, every episode on the same
-        /// nodes); success and completion time only.
-        #[arg(long)]
-        graph: bool,
-        /// With --graph: also run in-process and fail unless every episode
-        /// has the same outcome and completion time.
-        #[arg(long, requires = "graph")]
-        compare: bool,
-        /// With --graph: where the node binaries are (default: FTC_BIN_DIR,
-        /// else beside `ftc`).
-        #[arg(long)]
-        bin_dir: Option<PathBuf>,
-    },
+    Eval(report::EvalArgs),
     /// All controllers side by side over the fault matrix (every arm joint
     /// × fault models × the paper's schedules), each cell compared with the
     /// oracle fault-aware IK; writes <out>.md, <out>.csv, <out>.json.
-    Report {
-        /// Comma-separated controllers (IK modes and policy files).
-        #[arg(
-            long,
-            default_value = "policies/default.onnx,ik,ik-closed-loop,ik-fault-aware,ik-fault-aware-oracle"
-        )]
-        controllers: String,
-        /// `all` (the seven arm joints) or a comma-separated list.
-        #[arg(long, default_value = "all")]
-        joints: String,
-        /// Comma-separated fault models: paper | locked | limp | weak | weak:S | stuck_at:V.
-        #[arg(long, default_value = "paper,locked,limp,weak")]
-        models: String,
-        /// Episodes per cell.
-        #[arg(long, default_value_t = 20)]
-        episodes: usize,
-        /// Episodes per cell in the paper's five cells (default: --episodes).
-        #[arg(long)]
-        paper_episodes: Option<usize>,
-        /// Base seed.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Output path without extension.
-        #[arg(long, default_value = "results/report")]
-        out: PathBuf,
-        /// The machine, in words, for the report's header.
-        #[arg(long, default_value = "not stated")]
-        machine: String,
-    },
+    Report(report::ReportArgs),
     /// The fault campaign: random fault schedules under random actions;
     /// checks NaN, joint and speed limits and clean episode ends.
     Campaign {
@@ -224,9 +154,14 @@ fn task(path: &Option<PathBuf>) -> Result<Arc<TaskConfig>> {
     }))
 }
 
+/// Whether a `--scenario` names a scenario file (else a shipped scenario).
+fn is_scenario_file(name: &str) -> bool {
+    name.ends_with(".yaml") || name.contains('/')
+}
+
 fn scenario(cfg: &TaskConfig, name: &str) -> Result<Scenario> {
     let names = cfg.joint_names();
-    let s = if name.ends_with(".yaml") || name.contains('/') {
+    let s = if is_scenario_file(name) {
         Scenario::load(name, &names)?
     } else {
         Scenario::load_named(name, &names)?
@@ -239,11 +174,16 @@ fn controller(cfg: &Arc<TaskConfig>, name: &str) -> Result<(Box<dyn Controller>,
     if name.ends_with(".onnx") {
         return Ok((Box::new(policy_controller(cfg, name)?), false));
     }
-    let mode = IkMode::from_name(name).with_context(|| {
-        format!("controller {name:?}: expected an IK mode or a policy file (*.onnx)")
-    })?;
+    let mode = ik_mode(name)?;
     let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
     Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
+}
+
+/// The IK mode a controller name that is not a policy file names.
+fn ik_mode(name: &str) -> Result<IkMode> {
+    IkMode::from_name(name).with_context(|| {
+        format!("controller {name:?}: expected an IK mode or a policy file (*.onnx)")
+    })
 }
 
 /// The policy at `path`, checked against the task `cfg` and its task file's
@@ -275,11 +215,17 @@ fn episode_in(
     scenario: &Scenario,
     seed: u64,
 ) -> Result<ftc_core::task::EpisodeStats> {
+    let mut env = scenario_env(cfg, scenario, seed)?;
+    let (mut c, oracle) = controller(cfg, controller_name)?;
+    Ok(run_episode(&mut env, c.as_mut(), oracle))
+}
+
+/// A scene running `scenario`, reset with `seed`.
+fn scenario_env(cfg: &Arc<TaskConfig>, scenario: &Scenario, seed: u64) -> Result<DrawerEnv> {
     let mut env = DrawerEnv::new(Arc::clone(cfg))?;
     env.set_fault_plan(FaultPlan::Scenario(scenario.clone()));
     env.reset(seed);
-    let (mut c, oracle) = controller(cfg, controller_name)?;
-    Ok(run_episode(&mut env, c.as_mut(), oracle))
+    Ok(env)
 }
 
 fn describe(s: &ftc_core::task::EpisodeStats) -> String {
@@ -350,109 +296,42 @@ fn run() -> Result<ExitCode> {
                 return Ok(ExitCode::from(1));
             }
         }
-        Command::Eval {
-            controller,
-            scenarios,
-            fault_joint,
-            fault_model,
-            episodes,
-            seed,
-            json,
-            csv,
-            md,
-            graph: true,
-            compare,
-            bin_dir,
-        } => {
-            if fault_joint.is_some() || fault_model.is_some() || csv.is_some() {
+        Command::Eval(a) if a.graph => {
+            if a.fault_joint.is_some() || a.fault_model.is_some() || a.csv.is_some() {
                 bail!("--graph runs the scenarios as the simulator loads them: no --fault-joint, --fault-model or --csv (use scenario files)");
             }
             if cli.task.is_some() {
                 bail!("--task is not supported with --graph: the nodes run the shipped task");
             }
-            let names: Vec<String> = if scenarios == "paper" {
+            let names: Vec<String> = if a.scenarios == "paper" {
                 ftc_core::fault::PAPER_SCENARIOS
                     .iter()
                     .map(|s| (*s).to_owned())
                     .collect()
             } else {
-                scenarios
+                a.scenarios
                     .split(',')
                     .map(|s| scenario_for_nodes(&cfg, s.trim()))
                     .collect::<Result<_>>()?
             };
-            graph_eval::graph_eval(
-                &cfg,
-                graph_eval::GraphEvalArgs {
-                    controller,
-                    scenarios: names,
-                    episodes,
-                    seed,
-                    bin_dir: node_bin_dir(bin_dir)?,
-                    json,
-                    md,
-                    compare,
-                },
-            )?;
+            let bin_dir = node_bin_dir(a.bin_dir.clone())?;
+            graph_eval::graph_eval(&cfg, &a, &names, &bin_dir)?;
         }
-        Command::Eval {
-            controller,
-            scenarios,
-            fault_joint,
-            fault_model,
-            episodes,
-            seed,
-            json,
-            csv,
-            md,
-            ..
-        } => report::eval_command(
-            &cfg,
-            report::EvalArgs {
-                controller,
-                scenarios,
-                fault_joint,
-                fault_model,
-                episodes,
-                seed,
-                json,
-                csv,
-                md,
-            },
-        )?,
-        Command::Report {
-            controllers,
-            joints,
-            models,
-            episodes,
-            paper_episodes,
-            seed,
-            out,
-            machine,
-        } => report::report_command(
-            &cfg,
-            report::ReportArgs {
-                controllers,
-                joints,
-                models,
-                episodes,
-                paper_episodes,
-                seed,
-                out,
-                machine,
-                command_line: std::env::args()
-                    .map(|a| {
-                        let a = a.replace('\'', "");
-                        if a.contains(' ') {
-                            format!("'{a}'")
-                        } else {
-                            a
-                        }
-                    })
-                    .collect::<Vec<_>>()
-                    .join(" "),
-            },
-        )?,
+        Command::Eval(a) => report::eval_command(&cfg, a)?,
+        Command::Report(mut a) => {
+            a.command_line = std::env::args()
+                .map(|a| {
+                    let a = a.replace('\'', "");
+                    if a.contains(' ') {
+                        format!("'{a}'")
+                    } else {
+                        a
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(" ");
+            report::report_command(&cfg, a)?;
+        }
         Command::Campaign { episodes, seed } => {
             let started = std::time::Instant::now();
             let r = ftc_core::campaign::run_campaign(&cfg, episodes, seed)?;
@@ -515,10 +394,7 @@ fn run() -> Result<ExitCode> {
                 println!("{title}\n   → {}\n", describe(&stats));
                 outcomes.push(stats.success);
             }
-            if !outcomes[0] {
-                bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
-            }
-            demo_verdict(&outcomes, seed);
+            demo_verdict(&outcomes, seed)?;
         }
         Command::Demo {
             seed,
@@ -604,15 +480,17 @@ fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Res
         }
         opened.push(matches!(report.outcome, Outcome::Opened { .. }));
     }
-    if !opened[0] {
-        bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
-    }
-    demo_verdict(&opened, seed);
+    demo_verdict(&opened, seed)?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// What the demo's outcomes (one per act of [`DEMO_ACTS`]) show.
-fn demo_verdict(opened: &[bool], seed: u64) {
+/// What the demo's outcomes (one per act of [`DEMO_ACTS`]) show; an error
+/// if the nominal IK (act 1) failed, which only a broken scene or
+/// controller explains.
+fn demo_verdict(opened: &[bool], seed: u64) -> Result<()> {
+    if !opened[0] {
+        bail!("the nominal IK failed to open the drawer: the scene or the controller is broken");
+    }
     match (opened[1], opened[2]) {
         (false, true) => println!("The paper's finding holds: with panda_joint3 stuck the paper's IK fails, and the PPO policy still opens the drawer."),
         (false, false) => println!("With panda_joint3 stuck the paper's IK fails, as the paper found; the PPO policy did not open the drawer either with this seed (`ftc episode --controller policies/default.onnx --scenario permanent --seed {seed}` runs the same episode in-process)."),
@@ -623,6 +501,7 @@ fn demo_verdict(opened: &[bool], seed: u64) {
     } else {
         println!("The fault-aware IK did not open it with this seed.");
     }
+    Ok(())
 }
 
 /// The node binaries' directory: `--bin-dir`, else FTC_BIN_DIR, else beside `ftc`.
@@ -637,7 +516,7 @@ fn node_bin_dir(arg: Option<PathBuf>) -> Result<PathBuf> {
 /// (so a typo fails before anything starts), a file as an absolute path.
 fn scenario_for_nodes(cfg: &TaskConfig, name: &str) -> Result<String> {
     scenario(cfg, name)?;
-    if name.ends_with(".yaml") || name.contains('/') {
+    if is_scenario_file(name) {
         let path = Path::new(name)
             .canonicalize()
             .with_context(|| format!("scenario file {name}"))?;

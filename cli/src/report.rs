@@ -8,7 +8,6 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use ftc_core::config::TaskConfig;
 use ftc_core::controller::{Controller, IkBaseline, IkBaselineConfig, IkMode};
-use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::eval;
 use ftc_core::fault::{Scenario, PAPER_SCENARIOS};
 use ftc_core::report::{self, ControllerSpec, ModelChoice};
@@ -37,9 +36,7 @@ pub fn controller_spec<'a>(cfg: &'a Arc<TaskConfig>, name: &str) -> Result<Contr
             }),
         });
     }
-    let mode = IkMode::from_name(name).with_context(|| {
-        format!("controller {name:?}: expected an IK mode or a policy file (*.onnx)")
-    })?;
+    let mode = crate::ik_mode(name)?;
     let ik = IkBaselineConfig::shipped()?;
     Ok(ControllerSpec {
         name: name.to_owned(),
@@ -76,7 +73,7 @@ pub fn eval_scenarios(
     let model = fault_model.map(ModelChoice::parse).transpose()?;
     let names = cfg.joint_names();
     let joints = match fault_joint {
-        Some(j) => Some(report::parse_joints(j, &names)?),
+        Some(j) => Some(report::parse_joints(j, cfg)?),
         None => None,
     };
     let mut out = Vec::new();
@@ -100,17 +97,73 @@ pub fn eval_scenarios(
     Ok(out)
 }
 
-/// Options of `ftc eval`.
+/// Options of `ftc eval` (in-process, or over the graph with `--graph`).
+#[derive(clap::Args)]
 pub struct EvalArgs {
+    /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a policy file (*.onnx)
+    #[arg(long, default_value = "ik")]
     pub controller: String,
+    /// `paper` (the five scenarios of the paper) or a comma-separated list of names/files.
+    #[arg(long, default_value = "paper")]
     pub scenarios: String,
+    /// Move the faults to this joint, a comma-separated list, or `all`
+    /// (each scenario once per arm joint); default: as in the scenario files (panda_joint3).
+    #[arg(long, visible_alias = "joints")]
     pub fault_joint: Option<String>,
+    /// Replace the fault model: paper | locked | limp | weak | weak:S | stuck_at:V.
+    #[arg(long)]
     pub fault_model: Option<String>,
+    /// Episodes per scenario.
+    #[arg(long, default_value_t = 100)]
     pub episodes: usize,
+    /// Base seed.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Write the results as JSON here.
+    #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Write the table as CSV here.
+    #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write the table as Markdown here.
+    #[arg(long)]
     pub md: Option<PathBuf>,
+    /// Run over the ROS 2 graph instead (panda_sim in lockstep and the
+    /// controller node as separate processes, every episode on the same
+    /// nodes); success and completion time only.
+    #[arg(long)]
+    pub graph: bool,
+    /// With --graph: also run in-process and fail unless every episode
+    /// has the same outcome and completion time.
+    #[arg(long, requires = "graph")]
+    pub compare: bool,
+    /// With --graph: where the node binaries are (default: FTC_BIN_DIR,
+    /// else beside `ftc`).
+    #[arg(long)]
+    pub bin_dir: Option<PathBuf>,
+}
+
+/// The JSON document of `ftc eval --json`: the settings, the speed of the
+/// run (`n` episodes in `secs` s) and the rows; `via` says how the episodes
+/// ran where that is not in-process.
+pub fn eval_json(
+    a: &EvalArgs,
+    via: Option<&str>,
+    secs: f64,
+    n: usize,
+    rows: &impl serde::Serialize,
+) -> Result<String> {
+    let mut doc = serde_json::Map::new();
+    doc.insert("controller".into(), a.controller.clone().into());
+    if let Some(via) = via {
+        doc.insert("via".into(), via.into());
+    }
+    doc.insert("seed".into(), a.seed.into());
+    doc.insert("episodes".into(), a.episodes.into());
+    doc.insert("wall_s".into(), secs.into());
+    doc.insert("episodes_per_s".into(), (n as f64 / secs).into());
+    doc.insert("scenarios".into(), serde_json::to_value(rows)?);
+    Ok(serde_json::to_string_pretty(&doc)?)
 }
 
 /// `ftc eval`: prints the table and writes it as JSON/CSV/Markdown.
@@ -123,14 +176,7 @@ pub fn eval_command(cfg: &Arc<TaskConfig>, a: EvalArgs) -> Result<()> {
     )?;
     let spec = controller_spec(cfg, &a.controller)?;
     let started = Instant::now();
-    let rows = eval::evaluate(
-        cfg,
-        spec.make.as_ref(),
-        spec.oracle,
-        &list,
-        a.episodes,
-        a.seed,
-    )?;
+    let rows = spec.evaluate(cfg, &list, a.episodes, a.seed)?;
     let secs = started.elapsed().as_secs_f64();
     let table = eval::to_markdown(&a.controller, &rows);
     print!("{table}");
@@ -141,15 +187,7 @@ pub fn eval_command(cfg: &Arc<TaskConfig>, a: EvalArgs) -> Result<()> {
         rayon_threads()
     );
     if let Some(p) = &a.json {
-        let doc = serde_json::json!({
-            "controller": a.controller,
-            "seed": a.seed,
-            "episodes": a.episodes,
-            "wall_s": secs,
-            "episodes_per_s": n as f64 / secs,
-            "scenarios": rows,
-        });
-        write(p, &serde_json::to_string_pretty(&doc)?)?;
+        write(p, &eval_json(&a, None, secs, n, &rows)?)?;
     }
     if let Some(p) = &a.csv {
         write(p, &eval::to_csv(&a.controller, &rows))?;
@@ -161,23 +199,44 @@ pub fn eval_command(cfg: &Arc<TaskConfig>, a: EvalArgs) -> Result<()> {
 }
 
 /// Options of `ftc report`.
+#[derive(clap::Args)]
 pub struct ReportArgs {
+    /// Comma-separated controllers (IK modes and policy files).
+    #[arg(
+        long,
+        default_value = "policies/default.onnx,ik,ik-closed-loop,ik-fault-aware,ik-fault-aware-oracle"
+    )]
     pub controllers: String,
+    /// `all` (the seven arm joints) or a comma-separated list.
+    #[arg(long, default_value = "all")]
     pub joints: String,
+    /// Comma-separated fault models: paper | locked | limp | weak | weak:S | stuck_at:V.
+    #[arg(long, default_value = "paper,locked,limp,weak")]
     pub models: String,
+    /// Episodes per cell.
+    #[arg(long, default_value_t = 20)]
     pub episodes: usize,
+    /// Episodes per cell in the paper's five cells (default: --episodes).
+    #[arg(long)]
     pub paper_episodes: Option<usize>,
+    /// Base seed.
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Output path without extension.
+    #[arg(long, default_value = "results/report")]
     pub out: PathBuf,
+    /// The machine, in words, for the report's header.
+    #[arg(long, default_value = "not stated")]
     pub machine: String,
+    /// The command line, for the report's header (set by `main`, not an option).
+    #[arg(skip)]
     pub command_line: String,
 }
 
 /// `ftc report`: all controllers over the fault matrix; writes
 /// `<out>.md`, `<out>.csv`, `<out>.json` and prints the Markdown.
 pub fn report_command(cfg: &Arc<TaskConfig>, a: ReportArgs) -> Result<()> {
-    let names = cfg.joint_names();
-    let joints = report::parse_joints(&a.joints, &names)?;
+    let joints = report::parse_joints(&a.joints, cfg)?;
     let models = ModelChoice::parse_list(&a.models)?;
     let cells = report::fault_matrix(cfg, &joints, &models)?;
     let specs: Vec<ControllerSpec> = a
@@ -279,9 +338,7 @@ pub fn trace_command(
 ) -> Result<ftc_core::task::EpisodeStats> {
     let spec = controller_spec(cfg, controller)?;
     let mut c = (spec.make)()?;
-    let mut env = DrawerEnv::new(Arc::clone(cfg))?;
-    env.set_fault_plan(FaultPlan::Scenario(scenario.clone()));
-    env.reset(seed);
+    let mut env = crate::scenario_env(cfg, scenario, seed)?;
     let ik = IkBaselineConfig::shipped()?;
     let start = env.state().position;
     let planned = report::trace::desired_path(&env, &start, &ik)?;
@@ -305,7 +362,8 @@ fn with_ext(base: &Path, ext: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-fn write(path: &Path, text: &str) -> Result<()> {
+/// Writes `text` to `path`; the error names the file.
+pub fn write(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 

@@ -44,6 +44,49 @@ impl EpisodeOutcome {
     }
 }
 
+/// How often a set of episodes opened the drawer and how fast: the columns
+/// every evaluation reports, in-process ([`ScenarioResult`]) and over the
+/// ROS 2 graph (`ftc eval --graph`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SuccessSummary {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Successful episodes.
+    pub successes: usize,
+    /// successes / episodes (0 without episodes).
+    pub success_rate: f64,
+    /// Lower end of the 95 % Wilson interval.
+    pub ci95_low: f64,
+    /// Upper end of the 95 % Wilson interval.
+    pub ci95_high: f64,
+    /// Mean completion time of the successful episodes, s (NaN if none).
+    pub mean_completion_s: f64,
+}
+
+impl SuccessSummary {
+    /// Of `episodes` episodes, `successes` successful, `completion_s` the
+    /// completion times of the successful ones, s.
+    pub fn of(episodes: usize, successes: usize, completion_s: &[f64]) -> Self {
+        let (ci95_low, ci95_high) = wilson_interval(successes, episodes);
+        Self {
+            episodes,
+            successes,
+            success_rate: if episodes == 0 {
+                0.0
+            } else {
+                successes as f64 / episodes as f64
+            },
+            ci95_low,
+            ci95_high,
+            mean_completion_s: if completion_s.is_empty() {
+                f64::NAN
+            } else {
+                completion_s.iter().sum::<f64>() / completion_s.len() as f64
+            },
+        }
+    }
+}
+
 /// One row of the table.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ScenarioResult {
@@ -53,18 +96,9 @@ pub struct ScenarioResult {
     pub faulted_joint: String,
     /// The fault models of those joints ([`model_label`]), comma-separated.
     pub fault_model: String,
-    /// Episodes run.
-    pub episodes: usize,
-    /// Successful episodes.
-    pub successes: usize,
-    /// successes / episodes.
-    pub success_rate: f64,
-    /// Lower end of the 95 % Wilson interval.
-    pub ci95_low: f64,
-    /// Upper end of the 95 % Wilson interval.
-    pub ci95_high: f64,
-    /// Mean completion time of the successful episodes, s (NaN if none).
-    pub mean_completion_s: f64,
+    /// Episodes, successes, success rate with its interval, mean completion time.
+    #[serde(flatten)]
+    pub summary: SuccessSummary,
     /// Standard deviation of the completion time, s.
     pub std_completion_s: f64,
     /// Fraction of successes opened by a true grasp (≥ 90 % of the travel grasped).
@@ -75,6 +109,54 @@ pub struct ScenarioResult {
     pub peak_joint_speed_ratio: f64,
     /// Every episode.
     pub outcomes: Vec<EpisodeOutcome>,
+}
+
+impl ScenarioResult {
+    /// The CSV columns of [`ScenarioResult::csv_values`], comma-separated
+    /// (shared by `ftc eval --csv` and the report's CSV).
+    pub const CSV_COLUMNS: &'static str = "episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio";
+
+    /// The row's statistics as CSV values in the order of
+    /// [`ScenarioResult::CSV_COLUMNS`] (full precision, `NaN` where undefined).
+    pub fn csv_values(&self) -> String {
+        let s = &self.summary;
+        format!(
+            "{},{},{},{},{},{},{},{},{},{}",
+            s.episodes,
+            s.successes,
+            s.success_rate,
+            s.ci95_low,
+            s.ci95_high,
+            s.mean_completion_s,
+            self.std_completion_s,
+            self.grasp_fraction,
+            self.peak_ee_speed,
+            self.peak_joint_speed_ratio
+        )
+    }
+
+    /// The completion time for a Markdown table, `mean ± sd` with two
+    /// decimals and `unit` appended (`–` without successes).
+    pub fn completion_text(&self, unit: &str) -> String {
+        if self.summary.mean_completion_s.is_nan() {
+            "–".into()
+        } else {
+            format!(
+                "{:.2} ± {:.2}{unit}",
+                self.summary.mean_completion_s, self.std_completion_s
+            )
+        }
+    }
+
+    /// The grasped share of the successes in % for a Markdown table (`–`
+    /// without successes).
+    pub fn grasped_percent(&self) -> String {
+        if self.grasp_fraction.is_nan() {
+            "–".into()
+        } else {
+            format!("{:.0}", 100.0 * self.grasp_fraction)
+        }
+    }
 }
 
 /// The 95 % Wilson score interval of `k` successes in `n` trials.
@@ -178,15 +260,11 @@ pub fn model_label(model: &FaultModel) -> String {
 }
 
 fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResult {
-    let n = outcomes.len();
     let wins: Vec<&EpisodeOutcome> = outcomes.iter().filter(|o| o.success).collect();
     let k = wins.len();
     let times: Vec<f64> = wins.iter().filter_map(|o| o.completion_s).collect();
-    let mean = if times.is_empty() {
-        f64::NAN
-    } else {
-        times.iter().sum::<f64>() / times.len() as f64
-    };
+    let summary = SuccessSummary::of(outcomes.len(), k, &times);
+    let mean = summary.mean_completion_s;
     let var = if times.len() < 2 {
         0.0
     } else {
@@ -196,7 +274,6 @@ fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResu
         .iter()
         .filter(|o| o.grasp_travel_fraction >= 0.9)
         .count();
-    let (lo, hi) = wilson_interval(k, n);
     ScenarioResult {
         scenario: scenario.name.clone(),
         faulted_joint: scenario
@@ -206,12 +283,7 @@ fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResu
             .collect::<Vec<_>>()
             .join(","),
         fault_model: fault_model_label(scenario),
-        episodes: n,
-        successes: k,
-        success_rate: if n == 0 { 0.0 } else { k as f64 / n as f64 },
-        ci95_low: lo,
-        ci95_high: hi,
-        mean_completion_s: mean,
+        summary,
         std_completion_s: var.sqrt(),
         grasp_fraction: if k == 0 {
             f64::NAN
@@ -261,19 +333,11 @@ pub fn to_markdown(controller: &str, rows: &[ScenarioResult]) -> String {
         s += &format!(
             "| {} | {fault} | {:.1} [{:.1}, {:.1}] | {} | {} | {:.2} | {:.2} | {} | {} |\n",
             r.scenario,
-            100.0 * r.success_rate,
-            100.0 * r.ci95_low,
-            100.0 * r.ci95_high,
-            if r.mean_completion_s.is_nan() {
-                "–".into()
-            } else {
-                format!("{:.2} ± {:.2}", r.mean_completion_s, r.std_completion_s)
-            },
-            if r.grasp_fraction.is_nan() {
-                "–".into()
-            } else {
-                format!("{:.0}", 100.0 * r.grasp_fraction)
-            },
+            100.0 * r.summary.success_rate,
+            100.0 * r.summary.ci95_low,
+            100.0 * r.summary.ci95_high,
+            r.completion_text(""),
+            r.grasped_percent(),
             r.peak_ee_speed,
             r.peak_joint_speed_ratio,
             paper.map_or("–".into(), |p| format!("{:.0}", p.1)),
@@ -285,23 +349,17 @@ pub fn to_markdown(controller: &str, rows: &[ScenarioResult]) -> String {
 
 /// The table as CSV (one line per scenario).
 pub fn to_csv(controller: &str, rows: &[ScenarioResult]) -> String {
-    let mut s = String::from("controller,scenario,faulted_joint,fault_model,episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio\n");
+    let mut s = format!(
+        "controller,scenario,faulted_joint,fault_model,{}\n",
+        ScenarioResult::CSV_COLUMNS
+    );
     for r in rows {
         s += &format!(
-            "{controller},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{controller},{},{},{},{}\n",
             r.scenario,
             r.faulted_joint.replace(',', "+"),
             r.fault_model,
-            r.episodes,
-            r.successes,
-            r.success_rate,
-            r.ci95_low,
-            r.ci95_high,
-            r.mean_completion_s,
-            r.std_completion_s,
-            r.grasp_fraction,
-            r.peak_ee_speed,
-            r.peak_joint_speed_ratio
+            r.csv_values()
         );
     }
     s
@@ -322,5 +380,35 @@ mod tests {
         let (lo, hi) = wilson_interval(0, 10);
         assert_eq!(lo, 0.0);
         assert!((hi - 0.2775).abs() < 1e-3);
+    }
+
+    #[test]
+    fn success_summary_of_no_success_and_of_no_episode() {
+        let s = SuccessSummary::of(4, 2, &[3.0, 5.0]);
+        assert_eq!((s.episodes, s.successes), (4, 2));
+        assert_eq!(s.success_rate, 0.5);
+        assert_eq!(s.mean_completion_s, 4.0);
+        assert_eq!((s.ci95_low, s.ci95_high), wilson_interval(2, 4));
+        let none = SuccessSummary::of(3, 0, &[]);
+        assert_eq!(none.success_rate, 0.0);
+        assert!(none.mean_completion_s.is_nan());
+        assert_eq!(SuccessSummary::of(0, 0, &[]).success_rate, 0.0);
+    }
+
+    #[test]
+    fn csv_values_fill_the_csv_columns() {
+        let cfg = crate::config::TaskConfig::shipped().unwrap();
+        let sc = Scenario::load_named("no_fault", &cfg.joint_names()).unwrap();
+        let row = summarise(&sc, Vec::new());
+        assert_eq!(
+            row.csv_values().split(',').count(),
+            ScenarioResult::CSV_COLUMNS.split(',').count()
+        );
+        assert_eq!(row.completion_text(" s"), "–");
+        assert_eq!(row.grasped_percent(), "–");
+        let csv = to_csv("ik", &[row]);
+        let mut lines = csv.lines();
+        let header = lines.next().unwrap().split(',').count();
+        assert_eq!(lines.next().unwrap().split(',').count(), header);
     }
 }

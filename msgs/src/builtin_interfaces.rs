@@ -6,46 +6,75 @@ use crate::ros_message;
 
 const NANOS_PER_SEC: i64 = 1_000_000_000;
 
-/// `builtin_interfaces/Time`: a point in time, as seconds and nanoseconds
-/// since the clock's epoch (the Unix epoch for the system clock, the start of
-/// the simulation for `/clock`).
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
-pub struct Time {
-    /// Whole seconds (may be negative).
-    pub sec: i32,
-    /// Nanoseconds past `sec`, in [0, 10⁹).
-    pub nanosec: u32,
+/// Declares a `builtin_interfaces` type laid out as `int32 sec`, `uint32
+/// nanosec` (`Time` and `Duration`: the same wire layout and the same
+/// arithmetic, different meanings) with its conversions. `$since` completes
+/// "nanoseconds…" / "seconds…" in the docs (" since the epoch" for a point
+/// in time, empty for a span).
+macro_rules! sec_nanosec {
+    (
+        $(#[$meta:meta])*
+        $ty:ident, $name:literal,
+        sec: $sec_doc:literal,
+        nanosec: $nanosec_doc:literal,
+        zero: $zero_doc:literal,
+        since: $since:literal
+    ) => {
+        $(#[$meta])*
+        #[derive(
+            Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
+        )]
+        pub struct $ty {
+            #[doc = $sec_doc]
+            pub sec: i32,
+            #[doc = $nanosec_doc]
+            pub nanosec: u32,
+        }
+        ros_message!($ty, "builtin_interfaces", $name);
+
+        impl $ty {
+            #[doc = $zero_doc]
+            pub const ZERO: $ty = $ty { sec: 0, nanosec: 0 };
+
+            #[doc = concat!("From nanoseconds", $since, "; saturates at the range of `sec`.")]
+            pub fn from_nanos(nanos: i64) -> Self {
+                let (sec, nanosec) = split_nanos(nanos);
+                $ty { sec, nanosec }
+            }
+
+            #[doc = concat!("Nanoseconds", $since, ".")]
+            pub fn to_nanos(self) -> i64 {
+                i64::from(self.sec) * NANOS_PER_SEC + i64::from(self.nanosec)
+            }
+
+            #[doc = concat!(
+                "From seconds", $since, " (rounded to the nearest nanosecond; a non-finite value gives [`",
+                stringify!($ty), "::ZERO`])."
+            )]
+            pub fn from_secs_f64(secs: f64) -> Self {
+                Self::from_nanos(secs_to_nanos(secs))
+            }
+
+            #[doc = concat!("Seconds", $since, ".")]
+            pub fn as_secs_f64(self) -> f64 {
+                f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
+            }
+        }
+    };
 }
-ros_message!(Time, "builtin_interfaces", "Time");
+
+sec_nanosec!(
+    /// `builtin_interfaces/Time`: a point in time, as seconds and nanoseconds
+    /// since the clock's epoch (the Unix epoch for the system clock, the start of
+    /// the simulation for `/clock`).
+    Time, "Time",
+    sec: "Whole seconds (may be negative).",
+    nanosec: "Nanoseconds past `sec`, in [0, 10⁹).",
+    zero: "The epoch.",
+    since: " since the epoch"
+);
 
 impl Time {
-    /// The epoch.
-    pub const ZERO: Time = Time { sec: 0, nanosec: 0 };
-
-    /// From nanoseconds since the epoch; saturates at the range of `sec`.
-    pub fn from_nanos(nanos: i64) -> Self {
-        let (sec, nanosec) = split_nanos(nanos);
-        Time { sec, nanosec }
-    }
-
-    /// Nanoseconds since the epoch.
-    pub fn to_nanos(self) -> i64 {
-        i64::from(self.sec) * NANOS_PER_SEC + i64::from(self.nanosec)
-    }
-
-    /// From seconds since the epoch (rounded to the nearest nanosecond; a
-    /// non-finite value gives [`Time::ZERO`]).
-    pub fn from_secs_f64(secs: f64) -> Self {
-        Self::from_nanos(secs_to_nanos(secs))
-    }
-
-    /// Seconds since the epoch.
-    pub fn as_secs_f64(self) -> f64 {
-        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
-    }
-
     /// The current system time (Unix epoch).
     pub fn now() -> Self {
         let since = std::time::SystemTime::now()
@@ -55,44 +84,14 @@ impl Time {
     }
 }
 
-/// `builtin_interfaces/Duration`: a signed span of time.
-#[derive(
-    Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,
-)]
-pub struct Duration {
-    /// Whole seconds (negative for a negative duration).
-    pub sec: i32,
-    /// Nanoseconds added to `sec`, in [0, 10⁹).
-    pub nanosec: u32,
-}
-ros_message!(Duration, "builtin_interfaces", "Duration");
-
-impl Duration {
-    /// No time at all.
-    pub const ZERO: Duration = Duration { sec: 0, nanosec: 0 };
-
-    /// From nanoseconds; saturates at the range of `sec`.
-    pub fn from_nanos(nanos: i64) -> Self {
-        let (sec, nanosec) = split_nanos(nanos);
-        Duration { sec, nanosec }
-    }
-
-    /// Total nanoseconds.
-    pub fn to_nanos(self) -> i64 {
-        i64::from(self.sec) * NANOS_PER_SEC + i64::from(self.nanosec)
-    }
-
-    /// From seconds (rounded to the nearest nanosecond; a non-finite value
-    /// gives [`Duration::ZERO`]).
-    pub fn from_secs_f64(secs: f64) -> Self {
-        Self::from_nanos(secs_to_nanos(secs))
-    }
-
-    /// Seconds.
-    pub fn as_secs_f64(self) -> f64 {
-        f64::from(self.sec) + f64::from(self.nanosec) * 1e-9
-    }
-}
+sec_nanosec!(
+    /// `builtin_interfaces/Duration`: a signed span of time.
+    Duration, "Duration",
+    sec: "Whole seconds (negative for a negative duration).",
+    nanosec: "Nanoseconds added to `sec`, in [0, 10⁹).",
+    zero: "No time at all.",
+    since: ""
+);
 
 fn secs_to_nanos(secs: f64) -> i64 {
     if secs.is_finite() {

@@ -186,25 +186,13 @@ impl ser::Serializer for ShapeSerializer {
         Err(unsupported(name))
     }
     fn serialize_seq(self, _: Option<usize>) -> Result<SeqShape, SchemaError> {
-        Ok(SeqShape {
-            fixed: None,
-            count: 0,
-            element: None,
-        })
+        Ok(SeqShape::new(None))
     }
     fn serialize_tuple(self, len: usize) -> Result<SeqShape, SchemaError> {
-        Ok(SeqShape {
-            fixed: Some(len),
-            count: 0,
-            element: None,
-        })
+        Ok(SeqShape::new(Some(len)))
     }
     fn serialize_tuple_struct(self, _: &'static str, len: usize) -> Result<SeqShape, SchemaError> {
-        Ok(SeqShape {
-            fixed: Some(len),
-            count: 0,
-            element: None,
-        })
+        Ok(SeqShape::new(Some(len)))
     }
     fn serialize_tuple_variant(
         self,
@@ -242,6 +230,16 @@ struct SeqShape {
 }
 
 impl SeqShape {
+    /// An empty collector: `fixed` is the length of a fixed-size array
+    /// (`None` for a variable-length sequence).
+    fn new(fixed: Option<usize>) -> Self {
+        SeqShape {
+            fixed,
+            count: 0,
+            element: None,
+        }
+    }
+
     fn element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), SchemaError> {
         let shape = shape_of(value)?;
         match &self.element {
@@ -266,38 +264,35 @@ impl SeqShape {
     }
 }
 
-impl ser::SerializeSeq for SeqShape {
-    type Ok = Shape;
-    type Error = SchemaError;
-    fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), SchemaError> {
-        self.element(value)
-    }
-    fn end(self) -> Result<Shape, SchemaError> {
-        Ok(self.finish())
-    }
+/// Implements serde's sequence-like serializer traits for [`SeqShape`]:
+/// sequences, tuples (fixed arrays) and tuple structs all collect their
+/// elements with [`SeqShape::element`]; only the trait and the name of its
+/// element method differ.
+macro_rules! seq_shape_serializer {
+    ($($serde_trait:ident :: $element_method:ident),* $(,)?) => {
+        $(
+            impl ser::$serde_trait for SeqShape {
+                type Ok = Shape;
+                type Error = SchemaError;
+                fn $element_method<T: Serialize + ?Sized>(
+                    &mut self,
+                    value: &T,
+                ) -> Result<(), SchemaError> {
+                    self.element(value)
+                }
+                fn end(self) -> Result<Shape, SchemaError> {
+                    Ok(self.finish())
+                }
+            }
+        )*
+    };
 }
 
-impl ser::SerializeTuple for SeqShape {
-    type Ok = Shape;
-    type Error = SchemaError;
-    fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), SchemaError> {
-        self.element(value)
-    }
-    fn end(self) -> Result<Shape, SchemaError> {
-        Ok(self.finish())
-    }
-}
-
-impl ser::SerializeTupleStruct for SeqShape {
-    type Ok = Shape;
-    type Error = SchemaError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), SchemaError> {
-        self.element(value)
-    }
-    fn end(self) -> Result<Shape, SchemaError> {
-        Ok(self.finish())
-    }
-}
+seq_shape_serializer!(
+    SerializeSeq::serialize_element,
+    SerializeTuple::serialize_element,
+    SerializeTupleStruct::serialize_field,
+);
 
 struct StructShape {
     name: &'static str,

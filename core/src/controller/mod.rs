@@ -51,6 +51,17 @@ pub fn run_episode(
     controller: &mut dyn Controller,
     oracle: bool,
 ) -> crate::task::EpisodeStats {
+    run_episode_observed(env, controller, oracle, |_, _| {})
+}
+
+/// [`run_episode`], calling `after_step` with the scene and the step's
+/// result after every successful step (for traces; allocates nothing itself).
+pub fn run_episode_observed(
+    env: &mut crate::env::DrawerEnv,
+    controller: &mut dyn Controller,
+    oracle: bool,
+    mut after_step: impl FnMut(&crate::env::DrawerEnv, &crate::env::StepResult),
+) -> crate::task::EpisodeStats {
     controller.reset(&env.state().position);
     let mut out = [0.0; NUM_JOINTS];
     loop {
@@ -68,8 +79,13 @@ pub fn run_episode(
         };
         controller.update(&input, &mut out);
         match env.step_targets(&out) {
-            Ok(r) if !r.done => {}
-            _ => break,
+            Ok(r) => {
+                after_step(env, &r);
+                if r.done {
+                    break;
+                }
+            }
+            Err(_) => break,
         }
     }
     *env.stats()

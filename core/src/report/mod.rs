@@ -37,17 +37,6 @@ pub const DEFAULT_WEAK_SCALE: f64 = 0.3;
 /// The joint the paper breaks.
 pub const PAPER_JOINT: &str = "panda_joint3";
 
-/// The arm joints (the fingers are not part of the matrix).
-pub const ARM_JOINTS: [&str; 7] = [
-    "panda_joint1",
-    "panda_joint2",
-    "panda_joint3",
-    "panda_joint4",
-    "panda_joint5",
-    "panda_joint6",
-    "panda_joint7",
-];
-
 /// A fault model of the matrix, by its command-line name.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ModelChoice {
@@ -107,12 +96,14 @@ impl ModelChoice {
     }
 }
 
-/// Parses a joint list: `all` (the seven arm joints) or comma-separated
-/// joint names, each checked against `joint_names`.
-pub fn parse_joints(list: &str, joint_names: &[&str]) -> Result<Vec<String>> {
+/// Parses a joint list: `all` (the task's seven arm joints, the fingers
+/// are not part of the matrix) or comma-separated joint names, each checked
+/// against the task's joints.
+pub fn parse_joints(list: &str, cfg: &TaskConfig) -> Result<Vec<String>> {
     if list.trim() == "all" {
-        return Ok(ARM_JOINTS.iter().map(|s| s.to_string()).collect());
+        return Ok(cfg.robot.arm_joints.to_vec());
     }
+    let joint_names = cfg.joint_names();
     list.split(',')
         .map(|j| {
             let j = j.trim();
@@ -208,6 +199,27 @@ pub struct ControllerSpec<'a> {
     pub make: Box<dyn Fn() -> Result<Box<dyn Controller>> + Sync + 'a>,
 }
 
+impl ControllerSpec<'_> {
+    /// This controller over `scenarios`, `episodes` episodes each from the
+    /// base `seed` ([`crate::eval::evaluate`]).
+    pub fn evaluate(
+        &self,
+        cfg: &Arc<TaskConfig>,
+        scenarios: &[Scenario],
+        episodes: usize,
+        seed: u64,
+    ) -> Result<Vec<ScenarioResult>> {
+        crate::eval::evaluate(
+            cfg,
+            self.make.as_ref(),
+            self.oracle,
+            scenarios,
+            episodes,
+            seed,
+        )
+    }
+}
+
 /// The paired comparison of one controller with the yardstick in one cell.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Comparison {
@@ -298,7 +310,7 @@ pub fn compare(ours: &ScenarioResult, yardstick: &ScenarioResult) -> Comparison 
     }
     let p_value = mcnemar_one_sided(b, c);
     Comparison {
-        yardstick_rate: yardstick.success_rate,
+        yardstick_rate: yardstick.summary.success_rate,
         yardstick_only: b,
         controller_only: c,
         p_value,
@@ -371,20 +383,13 @@ pub fn rule_text(yardstick: Option<&str>) -> String {
 }
 
 fn pct_ci(r: &ScenarioResult) -> String {
+    let s = &r.summary;
     format!(
         "{:.0} [{:.0}, {:.0}]",
-        100.0 * r.success_rate,
-        100.0 * r.ci95_low,
-        100.0 * r.ci95_high
+        100.0 * s.success_rate,
+        100.0 * s.ci95_low,
+        100.0 * s.ci95_high
     )
-}
-
-fn time_sd(r: &ScenarioResult) -> String {
-    if r.mean_completion_s.is_nan() {
-        "–".into()
-    } else {
-        format!("{:.2} ± {:.2} s", r.mean_completion_s, r.std_completion_s)
-    }
 }
 
 fn mark(c: &Option<Comparison>) -> &'static str {
@@ -416,6 +421,21 @@ impl Report {
         self.cells
             .iter()
             .position(|c| c.scenario == scenario && c.joint == joint && c.model == model)
+    }
+
+    /// Writes the header row of a table with the columns `leading` and then
+    /// one per controller (`` `name` ``), and the separator row under it.
+    fn controller_table_header(&self, s: &mut String, leading: &[&str]) {
+        s.push('|');
+        for l in leading {
+            write!(s, " {l} |").ok();
+        }
+        for r in &self.runs {
+            write!(s, " `{}` |", r.controller).ok();
+        }
+        s.push_str("\n|");
+        s.push_str(&"---|".repeat(leading.len() + self.runs.len()));
+        s.push('\n');
     }
 
     /// The paper's five cells, in table order (those present).
@@ -456,13 +476,8 @@ impl Report {
         // The paper's table, side by side.
         let paper = self.paper_cells();
         if !paper.is_empty() {
-            s += "\n## The paper's scenarios (panda_joint3 stuck at 0 rad), success % and completion s\n\n| scenario | paper |";
-            for r in &self.runs {
-                write!(s, " `{}` |", r.controller).ok();
-            }
-            s += "\n|---|---|";
-            s += &"---|".repeat(self.runs.len());
-            s.push('\n');
+            s += "\n## The paper's scenarios (panda_joint3 stuck at 0 rad), success % and completion s\n\n";
+            self.controller_table_header(&mut s, &["scenario", "paper"]);
             for &k in &paper {
                 let c = &self.cells[k];
                 let p = PAPER_TABLE.iter().find(|p| p.0 == c.scenario);
@@ -480,7 +495,7 @@ impl Report {
                         " {}{}, {} |",
                         pct_ci(res),
                         mark(&r.comparisons[k]),
-                        time_sd(res)
+                        res.completion_text(" s")
                     )
                     .ok();
                 }
@@ -499,12 +514,8 @@ impl Report {
                         r.controller,
                         pct_ci(res),
                         mark(&r.comparisons[k]),
-                        time_sd(res),
-                        if res.grasp_fraction.is_nan() {
-                            "–".into()
-                        } else {
-                            format!("{:.0}", 100.0 * res.grasp_fraction)
-                        },
+                        res.completion_text(" s"),
+                        res.grasped_percent(),
                         res.peak_ee_speed,
                         res.peak_joint_speed_ratio
                     )
@@ -514,20 +525,18 @@ impl Report {
         }
 
         // Summary per model.
-        s += "\n## Summary over the matrix (every arm joint × schedule)\n\nMean success % over the model's cells (the four fault schedules × the joints), and how many cells are marked ▼.\n\n| fault model |";
-        for r in &self.runs {
-            write!(s, " `{}` |", r.controller).ok();
-        }
-        s += "\n|---|";
-        s += &"---|".repeat(self.runs.len());
-        s.push('\n');
+        s += "\n## Summary over the matrix (every arm joint × schedule)\n\nMean success % over the model's cells (the four fault schedules × the joints), and how many cells are marked ▼.\n\n";
+        self.controller_table_header(&mut s, &["fault model"]);
         for m in &self.models {
             let idx: Vec<usize> = (0..self.cells.len())
                 .filter(|&k| self.cells[k].model == m.name)
                 .collect();
             write!(s, "| {} |", model_title(m)).ok();
             for r in &self.runs {
-                let mean = idx.iter().map(|&k| r.results[k].success_rate).sum::<f64>()
+                let mean = idx
+                    .iter()
+                    .map(|&k| r.results[k].summary.success_rate)
+                    .sum::<f64>()
                     / idx.len().max(1) as f64;
                 let marked = idx
                     .iter()
@@ -553,13 +562,9 @@ impl Report {
             j
         };
         if let Some(k) = self.cell_index("no_fault", "", "") {
-            s += "\n## No fault\n\n|";
-            for r in &self.runs {
-                write!(s, " `{}` |", r.controller).ok();
-            }
-            s += "\n|";
-            s += &"---|".repeat(self.runs.len());
-            s += "\n|";
+            s += "\n## No fault\n\n";
+            self.controller_table_header(&mut s, &[]);
+            s.push('|');
             for r in &self.runs {
                 write!(s, " {}{} |", pct_ci(&r.results[k]), mark(&r.comparisons[k])).ok();
             }
@@ -567,13 +572,8 @@ impl Report {
         }
         for m in &self.models {
             writeln!(s, "\n## Fault model: {}\n", model_title(m)).ok();
-            s += "Success % [95 % CI] per schedule and faulted joint.\n\n| schedule | joint |";
-            for r in &self.runs {
-                write!(s, " `{}` |", r.controller).ok();
-            }
-            s += "\n|---|---|";
-            s += &"---|".repeat(self.runs.len());
-            s.push('\n');
+            s += "Success % [95 % CI] per schedule and faulted joint.\n\n";
+            self.controller_table_header(&mut s, &["schedule", "joint"]);
             for sc in PAPER_SCENARIOS.iter().skip(1) {
                 for j in &joints {
                     let Some(k) = self.cell_index(sc, j, &m.name) else {
@@ -592,8 +592,9 @@ impl Report {
 
     /// The report as CSV, one line per (controller, cell).
     pub fn to_csv(&self) -> String {
-        let mut s = String::from(
-            "controller,scenario,faulted_joint,model,fault_model,paper_cell,episodes,successes,success_rate,ci95_low,ci95_high,mean_completion_s,std_completion_s,grasp_fraction,peak_ee_speed,peak_joint_speed_ratio,yardstick_rate,yardstick_only,controller_only,p_value,worse_than_yardstick\n",
+        let mut s = format!(
+            "controller,scenario,faulted_joint,model,fault_model,paper_cell,{},yardstick_rate,yardstick_only,controller_only,p_value,worse_than_yardstick\n",
+            ScenarioResult::CSV_COLUMNS
         );
         for run in &self.runs {
             for (k, cell) in self.cells.iter().enumerate() {
@@ -601,23 +602,14 @@ impl Report {
                 let cmp = run.comparisons[k];
                 writeln!(
                     s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{}",
                     run.controller,
                     cell.scenario,
                     cell.joint,
                     cell.model.replace(',', ";"),
                     r.fault_model,
                     u8::from(cell.paper),
-                    r.episodes,
-                    r.successes,
-                    r.success_rate,
-                    r.ci95_low,
-                    r.ci95_high,
-                    r.mean_completion_s,
-                    r.std_completion_s,
-                    r.grasp_fraction,
-                    r.peak_ee_speed,
-                    r.peak_joint_speed_ratio,
+                    r.csv_values(),
                     cmp.map_or(String::new(), |c| c.yardstick_rate.to_string()),
                     cmp.map_or(String::new(), |c| c.yardstick_only.to_string()),
                     cmp.map_or(String::new(), |c| c.controller_only.to_string()),
@@ -767,22 +759,53 @@ mod tests {
 
     #[test]
     fn joints_parse() {
-        let names = ARM_JOINTS;
-        assert_eq!(parse_joints("all", &names).unwrap().len(), 7);
+        let cfg = TaskConfig::shipped().unwrap();
+        let all = parse_joints("all", &cfg).unwrap();
+        assert_eq!(all.len(), 7);
+        assert_eq!(all[0], "panda_joint1");
+        assert_eq!(all[6], "panda_joint7");
         assert_eq!(
-            parse_joints("panda_joint2, panda_joint5", &names).unwrap(),
+            parse_joints("panda_joint2, panda_joint5", &cfg).unwrap(),
             vec!["panda_joint2", "panda_joint5"]
         );
-        let e = parse_joints("panda_joint9", &names)
-            .unwrap_err()
-            .to_string();
+        let e = parse_joints("panda_joint9", &cfg).unwrap_err().to_string();
         assert!(e.contains("panda_joint9"), "{e}");
+    }
+
+    #[test]
+    fn controller_tables_get_one_column_per_controller() {
+        let run = |name: &str| ControllerRun {
+            controller: name.into(),
+            episodes_run: 0,
+            wall_s: 0.0,
+            episodes_per_s: 0.0,
+            results: Vec::new(),
+            comparisons: Vec::new(),
+        };
+        let report = Report {
+            seed: 0,
+            episodes: 0,
+            paper_episodes: 0,
+            models: Vec::new(),
+            cells: Vec::new(),
+            runs: vec![run("ik"), run("ik-fault-aware")],
+            yardstick: None,
+        };
+        let mut s = String::new();
+        report.controller_table_header(&mut s, &["schedule", "joint"]);
+        assert_eq!(
+            s,
+            "| schedule | joint | `ik` | `ik-fault-aware` |\n|---|---|---|---|\n"
+        );
+        s.clear();
+        report.controller_table_header(&mut s, &[]);
+        assert_eq!(s, "| `ik` | `ik-fault-aware` |\n|---|---|\n");
     }
 
     #[test]
     fn matrix_has_every_joint_model_and_schedule_once() {
         let cfg = TaskConfig::shipped().unwrap();
-        let joints: Vec<String> = ARM_JOINTS.iter().map(|s| s.to_string()).collect();
+        let joints = parse_joints("all", &cfg).unwrap();
         let models = ModelChoice::parse_list("paper,locked,limp,weak").unwrap();
         let cells = fault_matrix(&cfg, &joints, &models).unwrap();
         assert_eq!(cells.len(), 1 + 4 * 4 * 7);

@@ -5,8 +5,11 @@
 
 use std::fmt::Write as _;
 
-use crate::controller::{Controller, ControllerInput, DrawerTrajectory, IkBaselineConfig, Phase};
-use crate::driver::DriverHealth;
+use nalgebra::Isometry3;
+
+use crate::controller::{
+    run_episode_observed, Controller, DrawerTrajectory, IkBaselineConfig, Phase,
+};
 use crate::env::DrawerEnv;
 use crate::error::Result;
 use crate::kinematics::JointVector;
@@ -49,21 +52,10 @@ pub fn trace_episode(
     oracle: bool,
     ik: &IkBaselineConfig,
 ) -> Result<(EpisodeStats, Vec<TraceRow>)> {
-    let cfg = std::sync::Arc::clone(env.config());
-    let base = cfg.scene.robot_base.isometry();
-    let tcp_world = |env: &DrawerEnv| -> [f64; 3] {
-        let q = JointVector::from_column_slice(&env.state().position[..7]);
-        let p =
-            base * nalgebra::Point3::from(env.scene().kinematics().forward(&q).translation.vector);
-        [p.x, p.y, p.z]
-    };
-    let q0 = JointVector::from_column_slice(&env.state().position[..7]);
-    let start = env.scene().kinematics().forward(&q0);
-    let path = DrawerTrajectory::new(&cfg, ik, start)?;
-    let desired = |t: f64| -> ([f64; 3], Phase) {
-        let p = base * nalgebra::Point3::from(path.sample(t).0.translation.vector);
-        ([p.x, p.y, p.z], path.phase(t))
-    };
+    let base = env.config().scene.robot_base.isometry();
+    let path = planned_path(env, &env.state().position, ik)?;
+    let desired =
+        |t: f64| -> ([f64; 3], Phase) { (in_world(&base, &path.sample(t).0), path.phase(t)) };
     let row = |env: &DrawerEnv, grasping: bool| -> TraceRow {
         let (d, phase) = desired(env.time());
         let state = env.state();
@@ -72,7 +64,7 @@ pub fn trace_episode(
             time_s: env.time(),
             position: state.position,
             target: *env.targets(),
-            tcp: tcp_world(env),
+            tcp: in_world(&base, &tcp_in_base(env, &state.position)),
             desired: d,
             phase,
             drawer_m: state.drawer_position,
@@ -81,33 +73,10 @@ pub fn trace_episode(
         }
     };
     let mut rows = vec![row(env, false)];
-    controller.reset(&env.state().position);
-    let mut out = [0.0; NUM_JOINTS];
-    loop {
-        let faults: [bool; 7] =
-            std::array::from_fn(|i| matches!(env.health(i), DriverHealth::Fault(_)));
-        let state = *env.state();
-        let input = ControllerInput {
-            step: env.step_index(),
-            time_s: env.time(),
-            position: &state.position,
-            velocity: &state.velocity,
-            drawer_position: state.drawer_position,
-            drawer_velocity: state.drawer_velocity,
-            oracle_faults: oracle.then_some(&faults),
-        };
-        controller.update(&input, &mut out);
-        match env.step_targets(&out) {
-            Ok(r) => {
-                rows.push(row(env, r.grasping));
-                if r.done {
-                    break;
-                }
-            }
-            Err(_) => break,
-        }
-    }
-    Ok((*env.stats(), rows))
+    let stats = run_episode_observed(env, controller, oracle, |env, r| {
+        rows.push(row(env, r.grasping))
+    });
+    Ok((stats, rows))
 }
 
 /// The CSV header of [`trace_to_csv`].
@@ -161,12 +130,8 @@ pub fn desired_path(
 ) -> Result<Vec<PathPoint>> {
     let cfg = env.config();
     let base = cfg.scene.robot_base.isometry();
-    let q0 = JointVector::from_column_slice(&start[..7]);
-    let path = DrawerTrajectory::new(cfg, ik, env.scene().kinematics().forward(&q0))?;
-    let world = |p: &nalgebra::Isometry3<f64>| {
-        let w = base * nalgebra::Point3::from(p.translation.vector);
-        [w.x, w.y, w.z]
-    };
+    let path = planned_path(env, start, ik)?;
+    let world = |p: &Isometry3<f64>| in_world(&base, p);
     let dt = cfg.timing.control_dt_s();
     let mut out: Vec<PathPoint> = (0..=cfg.timing.episode_steps)
         .map(|k| {
@@ -189,6 +154,30 @@ pub fn desired_path(
         });
     }
     Ok(out)
+}
+
+/// The TCP pose in the robot's base frame for the joint positions
+/// `position` (7 rad + 2 m; the fingers do not move the TCP).
+fn tcp_in_base(env: &DrawerEnv, position: &[f64; NUM_JOINTS]) -> Isometry3<f64> {
+    let q = JointVector::from_column_slice(&position[..7]);
+    env.scene().kinematics().forward(&q)
+}
+
+/// The IK baseline's p_i → p_d → p_p path planned with `ik` from the start
+/// configuration `start` (7 rad + 2 m), in the base frame.
+fn planned_path(
+    env: &DrawerEnv,
+    start: &[f64; NUM_JOINTS],
+    ik: &IkBaselineConfig,
+) -> Result<DrawerTrajectory> {
+    DrawerTrajectory::new(env.config(), ik, tcp_in_base(env, start))
+}
+
+/// The position of `pose` (base frame) in the world frame `base` puts the
+/// robot in, m.
+fn in_world(base: &Isometry3<f64>, pose: &Isometry3<f64>) -> [f64; 3] {
+    let p = base * nalgebra::Point3::from(pose.translation.vector);
+    [p.x, p.y, p.z]
 }
 
 /// One point of [`desired_path`].
