@@ -119,8 +119,11 @@ def test_a_full_lockstep_episode_matches_the_in_process_run(
     assert int(value(commands, "received")) >= end_step, commands
     bad_commands = watch.bad_commands()
     assert not bad_commands, bad_commands[:3]
-    # Best effort may lose a few samples, never most.
-    assert len(watch.commands) >= 0.5 * end_step, (len(watch.commands), end_step)
+    # An outside observer sees the command stream (what `ros2 topic echo` shows). How many
+    # samples a best-effort Python subscriber keeps up with at lockstep speed depends on the
+    # machine's load (241 of 500 in one CI run), so the count is not asserted: the nodes' own
+    # counters above are the delivery check.
+    assert watch.commands, "an observer saw no commands"
     steps = [s.step for s in watch.statuses if s.episode == last.episode]
     assert steps == sorted(steps), "episode steps went backwards"
 
