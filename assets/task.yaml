@@ -107,11 +107,12 @@ motion:
   # at the physics rate; none: it is sent as is, and a command beyond a
   # motion generator's limits is a reflex, as on the robot.
   command_filter: limit_rate
-  # The filter commands 90 % of each velocity and acceleration limit: the
-  # simulated joint controller (PD with velocity feed-forward) overshoots
-  # its command by up to a few percent, and what moves must stay within the
-  # limits (measured: 2.5 % on panda_joint1 at the full limit).
-  command_limit_share: 0.9
+  # The filter commands 85 % of each velocity and acceleration limit: the
+  # simulated joint controller (PD with velocity and inertial M(q)·q̈
+  # feed-forward) overshoots its command by up to ~15 % in acceleration, and
+  # what moves must stay within the limits (measured ≤ 0.985× by
+  # core/tests/motion_limits.rs).
+  command_limit_share: 0.85
 
 drawer:
   joint: drawer_top_joint

@@ -24,3 +24,28 @@ closed_loop_damping: 0.05
 # declared failed and its Jacobian column removed.
 detect_threshold_rad: 0.15
 detect_window_steps: 15
+# The QP differential IK modes (ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle;
+# core/src/controller/differential_ik_qp.rs): one Clarabel QP per control
+# cycle over the joints' displacement, the Franka's limits as constraints.
+ik_qp:
+  # The handle bar is 0.2 m long with standoffs at ±0.09 m (assets/cabinet.urdf)
+  # and a finger pad is about 0.02 m wide: the hand's centre may sit anywhere
+  # within ±0.05 m of the bar's centre and still pinch only the bar.
+  bar_slack_m: 0.05
+  # Roll about the bar: the bar is a cylinder, so any roll keeps it between the
+  # pads; 0.3 rad keeps the open fingers clear of the front panel on approach.
+  bar_rotation_tolerance_rad: 0.3
+  position_weight: 1.0
+  orientation_weight: 0.3
+  free_axis_weight: 0.05
+  task_gain: 1.0
+  posture_weight: 0.01
+  posture_gain: 0.05
+  damping: 0.001
+  # Shares of the limits in assets/franka_limits.yaml the QP commands: the
+  # command filter (limitRate, jerk-limited) and the joint controller's
+  # tracking need the rest.
+  velocity_share: 0.6
+  acceleration_share: 0.5
+  cartesian_share: 0.6
+  position_margin_rad: 0.05

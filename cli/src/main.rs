@@ -40,7 +40,7 @@ struct Cli {
 enum Command {
     /// Runs one headless episode and prints its outcome.
     Episode {
-        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a policy file (*.onnx)
+        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | ik-qp | ik-qp-fault-aware | ik-qp-fault-aware-oracle | a policy file (*.onnx)
         #[arg(long, default_value = "ik")]
         controller: String,
         /// A scenario name from assets/scenarios or a scenario file.
@@ -86,7 +86,7 @@ enum Command {
     /// Shows a live status line; exits 0 if the drawer opened, 1 if not,
     /// 2 on an error, 130 on Ctrl-C.
     Launch {
-        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a
+        /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | ik-qp | ik-qp-fault-aware | ik-qp-fault-aware-oracle | a
         /// policy file (*.onnx, run by the ppo_policy node)
         #[arg(long, default_value = "ik")]
         controller: String,
@@ -181,7 +181,7 @@ fn controller(cfg: &Arc<TaskConfig>, name: &str) -> Result<(Box<dyn Controller>,
     }
     let mode = ik_mode(name)?;
     let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
-    Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
+    Ok((Box::new(c), mode.is_oracle()))
 }
 
 /// The IK mode a controller name that is not a policy file names.

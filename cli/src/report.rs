@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use ftc_core::config::TaskConfig;
-use ftc_core::controller::{Controller, IkBaseline, IkBaselineConfig, IkMode};
+use ftc_core::controller::{Controller, IkBaseline, IkBaselineConfig};
 use ftc_core::eval;
 use ftc_core::fault::{scenario_set, Scenario};
 use ftc_core::report::{self, ControllerSpec, ModelChoice};
@@ -40,7 +40,7 @@ pub fn controller_spec<'a>(cfg: &'a Arc<TaskConfig>, name: &str) -> Result<Contr
     let ik = IkBaselineConfig::shipped()?;
     Ok(ControllerSpec {
         name: name.to_owned(),
-        oracle: mode == IkMode::FaultAwareOracle,
+        oracle: mode.is_oracle(),
         make: Box::new(move || {
             Ok(
                 Box::new(IkBaseline::new(mode, ik.clone(), Arc::clone(cfg))?)
@@ -100,7 +100,7 @@ pub fn eval_scenarios(
 /// Options of `ftc eval` (in-process, or over the graph with `--graph`).
 #[derive(clap::Args)]
 pub struct EvalArgs {
-    /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | a policy file (*.onnx)
+    /// ik | ik-closed-loop | ik-fault-aware | ik-fault-aware-oracle | ik-qp | ik-qp-fault-aware | ik-qp-fault-aware-oracle | a policy file (*.onnx)
     #[arg(long, default_value = "ik")]
     pub controller: String,
     /// `all` (the paper's five scenarios and fault_mid_motion), `paper` (the
@@ -205,7 +205,7 @@ pub struct ReportArgs {
     /// Comma-separated controllers (IK modes and policy files).
     #[arg(
         long,
-        default_value = "policies/default.onnx,ik,ik-closed-loop,ik-fault-aware,ik-fault-aware-oracle"
+        default_value = "policies/default.onnx,ik,ik-closed-loop,ik-fault-aware,ik-fault-aware-oracle,ik-qp,ik-qp-fault-aware,ik-qp-fault-aware-oracle"
     )]
     pub controllers: String,
     /// `all` (the seven arm joints) or a comma-separated list.
@@ -247,7 +247,7 @@ pub fn report_command(cfg: &Arc<TaskConfig>, a: ReportArgs) -> Result<()> {
         .map(|c| controller_spec(cfg, c.trim()))
         .collect::<Result<_>>()?;
     if !specs.iter().any(|s| s.oracle) {
-        eprintln!("ftc report: no ik-fault-aware-oracle among the controllers: no cell will be marked against the yardstick");
+        eprintln!("ftc report: no oracle IK ({}) among the controllers: no cell will be marked against the yardstick", report::YARDSTICK);
     }
     let paper_episodes = a.paper_episodes.unwrap_or(a.episodes);
     let total: usize = cells

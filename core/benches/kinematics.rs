@@ -1,6 +1,6 @@
 //! Benchmarks of `ftc_core::kinematics` on the Panda, fixed seeds: forward
 //! kinematics, forward kinematics with the Jacobian, one IK step, gravity
-//! compensation and a full solve; then TRAC-IK's protocol (10,000 random
+//! compensation, the mass matrix and a full solve; then TRAC-IK's protocol (10,000 random
 //! reachable poses, tolerance 1e-5, 5 ms timeout, seeded at the middle of the
 //! joint limits), printed as solve rate and mean time.
 //!
@@ -46,6 +46,10 @@ fn kinematics(c: &mut Criterion) {
     });
     c.bench_function("gravity_compensation", |b| {
         b.iter(|| k.gravity_compensation(black_box(&qs[next()]), &g))
+    });
+    // The simulated joint controller's inertial feed-forward, every physics step.
+    c.bench_function("mass_matrix", |b| {
+        b.iter(|| k.mass_matrix(black_box(&qs[next()])))
     });
     let q0 = k.mid_configuration();
     c.bench_function("solve_random_pose_from_mid", |b| {

@@ -411,15 +411,19 @@ impl DrawerEnv {
             }
             // The joint controller tracks the filtered command's velocity too;
             // a joint whose fault is active (or a stopped arm) gets none.
+            // Its acceleration is an inertial feed-forward (M(q)·q̈).
             let mut feed_forward = [0.0; NUM_JOINTS];
+            let mut feed_forward_acceleration = [0.0; NUM_JOINTS];
             if self.reflex.is_none() && self.cfg.motion.command_filter == CommandFilter::LimitRate {
                 for (i, f) in self.limiters.iter().enumerate() {
                     if !self.drivers[i].is_fault_active() {
                         feed_forward[i] = f.velocity();
+                        feed_forward_acceleration[i] = f.acceleration();
                     }
                 }
             }
-            self.scene.substep_tracking(&actuation, &feed_forward);
+            self.scene
+                .substep_tracking(&actuation, &feed_forward, &feed_forward_acceleration);
             self.state = self.scene.state();
             self.contacts = self.scene.contacts();
             for (i, f) in self.fault_motion.iter_mut().enumerate() {

@@ -104,13 +104,12 @@ fn under_random_actions_a_speed_beyond_the_limit_is_always_a_reflex() {
 }
 
 #[test]
-/// The simulated joint controller (PD with velocity feed-forward and
-/// model-based gravity compensation) has no inverse-dynamics feed-forward as
-/// the Franka's own has: the coupling between the joints makes the measured
-/// acceleration overshoot the filtered command's (1.25× the limit measured
-/// here). Until that feed-forward exists this bounds the overshoot at 1.5×;
-/// speeds stay within their limits (no reflex).
-fn with_the_filter_on_and_no_fault_or_contact_measured_accelerations_stay_near_their_limits() {
+/// The simulated joint controller (PD with velocity and inertial M(q)·q̈
+/// feed-forward and model-based gravity compensation) follows the filtered
+/// command (85 % of each limit) closely enough that what moves stays within
+/// every acceleration limit (measured: ≤ 0.985×; without the inertial
+/// feed-forward it was 1.25×), and speeds within theirs (no reflex).
+fn with_the_filter_on_and_no_fault_or_contact_measured_accelerations_stay_within_their_limits() {
     // Random speeds around the start pose, each 30-step move undone by the
     // next (≤ 0.19 rad away, at most 0.75 rad/s: a third of the speed limits): the hand stays in free space, away from the
     // joints' ranges.
@@ -143,8 +142,9 @@ fn with_the_filter_on_and_no_fault_or_contact_measured_accelerations_stay_near_t
             .iter()
             .flat_map(|r| r.iter().copied())
             .fold(0.0, f64::max);
+        eprintln!("seed {seed}: worst measured acceleration {worst:.3}× its limit");
         assert!(
-            worst <= 1.5,
+            worst <= 1.0,
             "seed {seed}: {worst:.3}× the acceleration limit"
         );
     }

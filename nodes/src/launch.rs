@@ -56,11 +56,14 @@ const SETTLE_BEFORE_RESET: Duration = Duration::from_millis(20);
 const AUTO_DOMAINS: std::ops::RangeInclusive<u16> = 40..=env::DOMAIN_ID_MAX;
 
 /// The IK modes the `ik_baseline` node runs.
-pub const IK_MODES: [&str; 4] = [
+pub const IK_MODES: [&str; 7] = [
     "ik",
     "ik-closed-loop",
     "ik-fault-aware",
     "ik-fault-aware-oracle",
+    "ik-qp",
+    "ik-qp-fault-aware",
+    "ik-qp-fault-aware-oracle",
 ];
 
 /// How the simulator steps (its `stepping_mode` parameter).

@@ -36,6 +36,9 @@ from ros_harness import Probe, RustBinaries, RustNodeLauncher, RustProcess, ros_
 from std_msgs.msg import Float64MultiArray
 
 MODES = ["ik", "ik-closed-loop", "ik-fault-aware", "ik-fault-aware-oracle"]
+# The QP modes run the paper's permanent fault only (the mode the report's yardstick is, and the
+# two that compensate for it): the graph plumbing is the same as the other modes'.
+QP_MODES = ["ik-qp", "ik-qp-fault-aware", "ik-qp-fault-aware-oracle"]
 SCENARIOS = ["no_fault", "permanent"]
 SEED = 0
 
@@ -73,8 +76,10 @@ def ik_graph(
     )
 
 
-@pytest.mark.parametrize("scenario", SCENARIOS)
-@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize(
+    ("mode", "scenario"),
+    [(m, s) for m in MODES for s in SCENARIOS] + [(m, "permanent") for m in QP_MODES],
+)
 def test_a_full_lockstep_episode_matches_the_in_process_run(
     probe: Probe,
     rust_node: RustNodeLauncher,

@@ -284,7 +284,7 @@ def test_parameters_swap_the_policy_and_switch_the_controller(
     )
     assert watch.active_is(content_hash=sha256(other))
 
-    for controller in ["ik", "policy", "ik-closed-loop", "policy"]:
+    for controller in ["ik", "policy", "ik-closed-loop", "ik-qp-fault-aware", "policy"]:
         r = set_param(probe, "controller", controller)
         assert r.successful, r.reason
         # `ik` plans its whole trajectory first (on a thread of its own, ~0.3 s from the

@@ -10,7 +10,10 @@ use crate::error::{CoreError, Result};
 use crate::kinematics::{ArmKinematics, IkParams, JointVector};
 use crate::physics::NUM_JOINTS;
 
-use super::{Controller, ControllerInput, DrawerTrajectory, FaultDetector};
+use super::{
+    Controller, ControllerInput, DifferentialIkQp, DrawerTrajectory, FaultDetector, IkQpConfig,
+    QpIkTask,
+};
 
 /// Settings of the IK baseline (`assets/controllers/ik_baseline.yaml`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,6 +47,8 @@ pub struct IkBaselineConfig {
     pub detect_threshold_rad: f64,
     /// Consecutive suspect steps before a joint is declared failed.
     pub detect_window_steps: u32,
+    /// The QP IK modes' settings.
+    pub ik_qp: IkQpConfig,
 }
 
 impl IkBaselineConfig {
@@ -76,6 +81,15 @@ pub enum IkMode {
     /// Closed loop with the failed joints read from `/diagnostics`: an
     /// analysis yardstick, not a controller a robot would have.
     FaultAwareOracle,
+    /// QP differential IK ([`DifferentialIkQp`]) on a smooth joint
+    /// reference, blind to faults.
+    Qp,
+    /// QP differential IK on a smooth reference; a failed joint, detected as
+    /// `ik-fault-aware` does, becomes exogenous (moved as measured).
+    QpFaultAware,
+    /// QP differential IK with the failed joints read from `/diagnostics`:
+    /// the report's yardstick, not a controller a robot would have.
+    QpFaultAwareOracle,
 }
 
 impl IkMode {
@@ -86,24 +100,56 @@ impl IkMode {
             IkMode::ClosedLoop => "ik-closed-loop",
             IkMode::FaultAware => "ik-fault-aware",
             IkMode::FaultAwareOracle => "ik-fault-aware-oracle",
+            IkMode::Qp => "ik-qp",
+            IkMode::QpFaultAware => "ik-qp-fault-aware",
+            IkMode::QpFaultAwareOracle => "ik-qp-fault-aware-oracle",
         }
+    }
+
+    /// Every mode, in the order the CLI lists them.
+    pub const ALL: [IkMode; 7] = [
+        IkMode::Planned,
+        IkMode::ClosedLoop,
+        IkMode::FaultAware,
+        IkMode::FaultAwareOracle,
+        IkMode::Qp,
+        IkMode::QpFaultAware,
+        IkMode::QpFaultAwareOracle,
+    ];
+
+    /// Whether the mode reads the true fault state (an analysis yardstick).
+    pub fn is_oracle(self) -> bool {
+        matches!(self, IkMode::FaultAwareOracle | IkMode::QpFaultAwareOracle)
+    }
+
+    /// Whether the mode runs its own fault detector.
+    pub fn detects_faults(self) -> bool {
+        matches!(self, IkMode::FaultAware | IkMode::QpFaultAware)
+    }
+
+    /// Whether the mode is one of the QP modes.
+    pub fn is_qp(self) -> bool {
+        matches!(
+            self,
+            IkMode::Qp | IkMode::QpFaultAware | IkMode::QpFaultAwareOracle
+        )
+    }
+
+    /// The names of every mode, comma separated (for messages).
+    pub fn names() -> String {
+        Self::ALL.map(IkMode::name).join(", ")
     }
 
     /// Parses a CLI/ROS name.
     pub fn from_name(name: &str) -> Result<Self> {
-        [
-            IkMode::Planned,
-            IkMode::ClosedLoop,
-            IkMode::FaultAware,
-            IkMode::FaultAwareOracle,
-        ]
-        .into_iter()
-        .find(|m| m.name() == name)
-        .ok_or_else(|| CoreError::InvalidValue {
-            field: "IK mode".into(),
-            value: name.into(),
-            reason: "expected ik, ik-closed-loop, ik-fault-aware or ik-fault-aware-oracle".into(),
-        })
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| CoreError::InvalidValue {
+                field: "IK mode".into(),
+                value: name.into(),
+                reason: format!("expected one of {}", Self::names()),
+            })
     }
 }
 
@@ -120,6 +166,10 @@ pub struct IkBaseline {
     reference: Option<JointVector>,
     max_velocity: [f64; 7],
     dt: f64,
+    /// The QP modes' solver, posture target and last displacement (rad).
+    qp: Option<DifferentialIkQp>,
+    posture: JointVector,
+    previous_step: JointVector,
 }
 
 impl IkBaseline {
@@ -132,7 +182,20 @@ impl IkBaseline {
         let robot = crate::urdf::load(&task.robot_urdf_path())?;
         let kin = ArmKinematics::from_urdf(&robot, &task.robot.base_link, &task.robot.tcp_link)?;
         let max_velocity = std::array::from_fn(|i| kin.limits()[i].max_velocity);
+        let qp = if mode.is_qp() {
+            Some(DifferentialIkQp::new(
+                cfg.ik_qp.clone(),
+                &task.arm_motion_limits()?,
+                &task.limits.cartesian,
+                task.timing.control_dt_s(),
+            )?)
+        } else {
+            None
+        };
         Ok(Self {
+            qp,
+            posture: JointVector::zeros(),
+            previous_step: JointVector::zeros(),
             max_velocity,
             detector: FaultDetector::new(cfg.detect_threshold_rad, cfg.detect_window_steps),
             dt: task.timing.control_dt_s(),
@@ -159,6 +222,11 @@ impl IkBaseline {
     /// The `ik` mode's planned joint targets, one row per control step.
     pub fn plan(&self) -> &[[f64; NUM_JOINTS]] {
         &self.plan
+    }
+
+    /// The QP modes' solver (its last solve's info and failure count).
+    pub fn qp(&self) -> Option<&DifferentialIkQp> {
+        self.qp.as_ref()
     }
 
     /// The fault detector's verdicts.
@@ -215,6 +283,86 @@ impl IkBaseline {
     }
 }
 
+impl IkBaseline {
+    /// The joints the controller may move: all but the failed ones, as
+    /// detected, or as read from `/diagnostics` by an oracle mode.
+    fn usable(&self, input: &ControllerInput) -> [bool; 7] {
+        if self.mode.is_oracle() {
+            input
+                .oracle_faults
+                .map(|f| f.map(|x| !x))
+                .unwrap_or([true; 7])
+        } else {
+            self.detector.failed().map(|f| !f)
+        }
+    }
+
+    /// One cycle of a QP mode: each step starts from the controller's own
+    /// smooth joint reference (the limits hold on what it commands); in the
+    /// fault-aware modes a failed joint is taken where it is, moving as
+    /// measured. `ik-qp` never declares a joint failed.
+    fn update_qp(
+        &mut self,
+        input: &ControllerInput,
+        measured: &[f64; 7],
+        target: &Isometry3<f64>,
+        out: &mut [f64; NUM_JOINTS],
+    ) {
+        let q_m = JointVector::from_column_slice(measured);
+        let reference = *self.reference.get_or_insert(q_m);
+        if self.mode.detects_faults() {
+            let mut cmd = [0.0; 7];
+            cmd.copy_from_slice(reference.as_slice());
+            self.detector.update(input.step, &cmd, measured);
+        }
+        let usable = if self.mode == IkMode::Qp {
+            [true; 7]
+        } else {
+            self.usable(input)
+        };
+        let mut base = reference;
+        for i in 0..7 {
+            if !usable[i] {
+                base[i] = measured[i];
+            }
+        }
+        let exogenous: [Option<f64>; 7] =
+            std::array::from_fn(|i| (!usable[i]).then(|| input.velocity[i] * self.dt));
+        let grasp_frame = self
+            .trajectory
+            .as_ref()
+            .map(|t| t.key_poses().1.rotation)
+            .unwrap_or(target.rotation);
+        // The posture keeps a failed joint's angle as the arm's new rest:
+        // once the joint recovers, nothing drags it back to its start angle
+        // under load.
+        for i in 0..7 {
+            if !usable[i] {
+                self.posture[i] = measured[i];
+            }
+        }
+        let qp = self.qp.as_mut().expect("a QP mode has its QP");
+        let x = qp.solve(
+            &self.kin,
+            &QpIkTask {
+                q: &base,
+                target,
+                grasp_frame: &grasp_frame,
+                posture: Some(&self.posture),
+                previous: &self.previous_step,
+                exogenous: &exogenous,
+            },
+        );
+        self.previous_step = x;
+        let next = base + x;
+        for i in 0..7 {
+            // A failed joint is not fought: it is commanded where it is.
+            out[i] = if usable[i] { next[i] } else { measured[i] };
+        }
+        self.reference = Some(next);
+    }
+}
+
 impl Controller for IkBaseline {
     fn name(&self) -> &str {
         self.mode.name()
@@ -226,6 +374,8 @@ impl Controller for IkBaseline {
         self.trajectory = DrawerTrajectory::new(&self.task, &self.cfg, start_pose).ok();
         self.detector.reset();
         self.reference = None;
+        self.posture = q0;
+        self.previous_step = JointVector::zeros();
         if self.mode == IkMode::Planned && self.trajectory.is_some() {
             self.make_plan(&q0);
         }
@@ -247,6 +397,10 @@ impl Controller for IkBaseline {
         let q_m = JointVector::from_column_slice(&measured);
         out[7] = fingers;
         out[8] = fingers;
+        if self.mode.is_qp() {
+            self.update_qp(input, &measured, &pose, out);
+            return;
+        }
         if self.mode == IkMode::ClosedLoop {
             // Resolved rate from the measured joints, never faster than a joint can move.
             let q_next = self.closed_loop(&q_m, &pose, &[true; 7]);
@@ -260,18 +414,12 @@ impl Controller for IkBaseline {
         // previous reference, with every failed joint taken where it really
         // is, so the healthy joints compensate for it.
         let reference = *self.reference.get_or_insert(q_m);
-        if self.mode == IkMode::FaultAware {
+        if self.mode.detects_faults() {
             let mut cmd = [0.0; 7];
             cmd.copy_from_slice(reference.as_slice());
             self.detector.update(input.step, &cmd, &measured);
         }
-        let usable = match self.mode {
-            IkMode::FaultAwareOracle => input
-                .oracle_faults
-                .map(|f| f.map(|x| !x))
-                .unwrap_or([true; 7]),
-            _ => self.detector.failed().map(|f| !f),
-        };
+        let usable = self.usable(input);
         let mut base = reference;
         for i in 0..7 {
             if !usable[i] {

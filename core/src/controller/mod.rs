@@ -3,10 +3,12 @@
 //! ros2_control line between controllers and hardware). The ROS nodes and
 //! the in-process evaluation run these same types.
 
+mod differential_ik_qp;
 mod fault_detector;
 mod ik_baseline;
 mod trajectory;
 
+pub use differential_ik_qp::{DifferentialIkQp, IkQpConfig, QpIkTask, QpSolveInfo};
 pub use fault_detector::FaultDetector;
 pub use ik_baseline::{IkBaseline, IkBaselineConfig, IkMode};
 pub use trajectory::{DrawerTrajectory, Phase};

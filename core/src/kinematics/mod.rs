@@ -20,6 +20,7 @@
 //! - [`gravity`]: gravity-compensation torques.
 
 pub mod chain;
+pub mod dynamics;
 pub mod forward;
 pub mod gravity;
 pub mod ik;
@@ -29,6 +30,7 @@ pub mod solve;
 pub mod tree;
 
 pub use chain::{ArmKinematics, Jacobian, JointVector, DOF};
+pub use dynamics::JointMatrix;
 pub use ik::{IkParams, TaskMask};
 pub use rotation::{orientation_error, rotation_log};
 pub use solve::IkSolution;

@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use crate::error::{CoreError, Result};
 use crate::urdf::{axis_to_unit, pose_to_isometry};
@@ -36,12 +36,14 @@ pub(crate) enum Motion {
     Prismatic,
 }
 
-/// One link: name, mass (kg) and centre of mass in the link frame (m).
+/// One link: name, mass (kg), centre of mass in the link frame (m) and
+/// rotational inertia about the centre of mass in the link frame (kg·m²).
 #[derive(Clone, Debug)]
 pub(crate) struct TreeLink {
     pub name: String,
     pub mass: f64,
     pub com: Vector3<f64>,
+    pub inertia: Matrix3<f64>,
 }
 
 /// One joint of the URDF with its origin and axis converted.
@@ -104,6 +106,9 @@ pub(crate) struct LinkTree {
     /// First moment of mass Σ mᵢ cᵢ (kg·m) of each chain frame's bodies,
     /// in that frame.
     pub frame_moment: [Vector3<f64>; DOF + 1],
+    /// Rotational inertia (kg·m²) about each frame's origin, in that frame,
+    /// of the links rigidly attached to it.
+    pub frame_inertia: [Matrix3<f64>; DOF + 1],
     by_name: HashMap<String, usize>,
 }
 
@@ -131,10 +136,17 @@ impl LinkTree {
                 });
             }
             let com = Vector3::from(link.inertial.origin.xyz.0);
+            let i = &link.inertial.inertia;
+            let principal = Matrix3::new(
+                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+            );
+            let r = crate::urdf::pose_to_isometry(&link.inertial.origin).rotation;
+            let r = r.to_rotation_matrix().into_inner();
             links.push(TreeLink {
                 name: link.name.clone(),
                 mass,
                 com,
+                inertia: r * principal * r.transpose(),
             });
         }
         let mut joints = Vec::with_capacity(robot.joints.len());
@@ -202,6 +214,7 @@ impl LinkTree {
             parent_joint,
             frame_mass: [0.0; DOF + 1],
             frame_moment: [Vector3::zeros(); DOF + 1],
+            frame_inertia: [Matrix3::zeros(); DOF + 1],
             by_name,
         })
     }
@@ -287,11 +300,17 @@ impl LinkTree {
         }
         self.frame_mass = [0.0; DOF + 1];
         self.frame_moment = [Vector3::zeros(); DOF + 1];
+        self.frame_inertia = [Matrix3::zeros(); DOF + 1];
         for (link, attachment) in self.links.iter().zip(&self.attach) {
             if let Some(a) = attachment {
                 let com = a.offset * nalgebra::Point3::from(link.com);
                 self.frame_mass[a.frame] += link.mass;
                 self.frame_moment[a.frame] += com.coords * link.mass;
+                // Parallel-axis theorem: about the frame's origin.
+                let r = a.offset.rotation.to_rotation_matrix().into_inner();
+                let c = com.coords;
+                self.frame_inertia[a.frame] += r * link.inertia * r.transpose()
+                    + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * link.mass;
             }
         }
     }

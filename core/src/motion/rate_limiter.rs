@@ -64,6 +64,11 @@ impl RateLimiter {
         self.velocity
     }
 
+    /// The last commanded acceleration, rad/s².
+    pub fn acceleration(&self) -> f64 {
+        self.acceleration
+    }
+
     /// Advances the command by `dt` (s) toward `target` (rad) and returns the
     /// new commanded position. The commanded velocity, acceleration and jerk
     /// (finite differences at `dt`) stay within the safe limits.

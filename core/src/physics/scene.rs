@@ -434,17 +434,21 @@ impl PandaScene {
     /// and the contacts let them (the limits are checked by
     /// [`crate::motion::MotionMonitor`] from what moved).
     pub fn substep(&mut self, actuation: &[Actuation; NUM_JOINTS]) {
-        self.substep_tracking(actuation, &[0.0; NUM_JOINTS]);
+        self.substep_tracking(actuation, &[0.0; NUM_JOINTS], &[0.0; NUM_JOINTS]);
     }
 
     /// [`PandaScene::substep`] with a velocity feed-forward for each joint's
     /// drive (rad/s or m/s): the drive's damping acts on the error to
     /// `velocity` instead of on the speed, as a joint controller tracking a
-    /// commanded trajectory does. Ignored for a brake or a limp joint.
+    /// commanded trajectory does; and `acceleration` (rad/s², arm joints)
+    /// as an inertial feed-forward torque M(q)·q̈ from the arm's model, as the
+    /// Franka's joint controller adds its model's. Ignored for a brake or a
+    /// limp joint.
     pub fn substep_tracking(
         &mut self,
         actuation: &[Actuation; NUM_JOINTS],
         velocity: &[f64; NUM_JOINTS],
+        acceleration: &[f64; NUM_JOINTS],
     ) {
         let state = self.state();
         let mut q_arm = SVector::<f64, 7>::zeros();
@@ -452,6 +456,13 @@ impl PandaScene {
         let tau_g = self
             .kinematics
             .gravity_compensation(&q_arm, &self.gravity_base);
+        let tau_inertia = if acceleration[..7].iter().any(|&a| a != 0.0) {
+            let mut a_arm = SVector::<f64, 7>::zeros();
+            a_arm.copy_from_slice(&acceleration[..7]);
+            self.kinematics.mass_matrix(&q_arm) * a_arm
+        } else {
+            SVector::<f64, 7>::zeros()
+        };
 
         let (mb, _) = self
             .world
@@ -460,7 +471,11 @@ impl PandaScene {
             .expect("arm");
         for (i, (slot, act)) in self.joints.iter().zip(actuation).enumerate() {
             let (q, v) = (state.position[i], state.velocity[i]);
-            let g = if i < 7 { tau_g[i] } else { 0.0 };
+            let (g, inertial) = if i < 7 {
+                (tau_g[i], tau_inertia[i])
+            } else {
+                (0.0, 0.0)
+            };
             let mut target_velocity = 0.0;
             let (target, k, d, max, effort) = match *act {
                 Actuation::Drive {
@@ -469,7 +484,7 @@ impl PandaScene {
                     max_effort,
                     gravity_compensation,
                 } => {
-                    let ff = if gravity_compensation { g } else { 0.0 };
+                    let ff = if gravity_compensation { g } else { 0.0 } + inertial;
                     let k = gains.stiffness;
                     // A force-based PD drive adds the feed-forward torque as a target offset.
                     let t = if k > 0.0 { target + ff / k } else { target };

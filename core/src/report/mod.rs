@@ -2,8 +2,8 @@
 //! matrix of faults (each of the seven arm joints × fault models × the
 //! five fault schedules of [`EVAL_SCENARIOS`]: the paper's four and
 //! `fault_mid_motion`, plus no fault), compared cell by cell with
-//! the fault-aware IK with oracle fault knowledge, the yardstick of what is
-//! kinematically possible with that joint lost. Markdown, CSV and JSON.
+//! the QP differential IK with oracle fault knowledge ([`YARDSTICK`]), the
+//! yardstick of what a classical controller does with that joint lost. Markdown, CSV and JSON.
 //!
 //! **When a controller counts as worse than the yardstick.** Every cell runs
 //! the same episodes for every controller (episode `i` has the same start
@@ -28,6 +28,9 @@ use crate::controller::Controller;
 use crate::error::{CoreError, Result};
 use crate::eval::{evaluate_counts, ScenarioResult, PAPER_TABLE};
 use crate::fault::{FaultModel, Scenario, EVAL_SCENARIOS, PAPER_SCENARIOS};
+
+/// The report's yardstick: the QP differential IK told which joint failed.
+pub const YARDSTICK: &str = "ik-qp-fault-aware-oracle";
 
 /// The significance level of the "worse than the yardstick" mark.
 pub const WORSE_ALPHA: f64 = 0.05;
@@ -389,8 +392,12 @@ pub fn run_report(
             results,
             comparisons: Vec::new(),
         });
-        oracle_flags.push(spec.oracle);
-        report.yardstick = oracle_flags.iter().position(|&o| o);
+        oracle_flags.push((spec.oracle, spec.name == YARDSTICK));
+        // The QP oracle when it runs, else the first oracle controller.
+        report.yardstick = oracle_flags
+            .iter()
+            .position(|&(_, y)| y)
+            .or_else(|| oracle_flags.iter().position(|&(o, _)| o));
         report.compare_all();
         progress(&report);
     }
@@ -401,7 +408,7 @@ pub fn run_report(
 pub fn rule_text(yardstick: Option<&str>) -> String {
     match yardstick {
         Some(y) => format!(
-            "**▼** marks a cell where the controller is worse than the yardstick `{y}` (the fault-aware IK that is told which joint failed): \
+            "**▼** marks a cell where the controller is worse than the yardstick `{y}` (an IK that is told which joint failed): \
              paired by episode (same start pose, same fault draws), exact one-sided McNemar test on the discordant episodes, \
              p < {WORSE_ALPHA} (b = episodes only the yardstick opened, c = only the controller; p = P(X ≥ b), X ~ Bin(b + c, ½)). \
              A lower rate that chance explains is not marked."

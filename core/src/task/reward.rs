@@ -53,13 +53,29 @@ pub struct RewardTerms {
     pub total: f64,
 }
 
-/// Whether both finger pads touch the handle bar from either side (left above, right below).
+/// Whether both finger pads touch the handle bar from either side: along
+/// the fingers' closing axis (the hand's y), the left finger on one side of
+/// the bar's centre and the right on the other. Measured along the hand's
+/// axis, not the world vertical, so a pinch rolled about the bar is still
+/// one (`a_pinch_rolled_about_the_bar_is_a_grasp`). And along the approach
+/// axis (the hand's z) the bar's centre lies within the pads' length of the
+/// grasp point, not beyond the finger tips (a hook).
 pub fn is_grasping(frames: &TaskFrames, contacts: &ContactReport) -> bool {
+    let closing = frames.hand.rotation * nalgebra::Vector3::y();
+    let approach = frames.hand.rotation * nalgebra::Vector3::z();
     contacts.left_on_handle
         && contacts.right_on_handle
-        && frames.left_finger.z > frames.drawer_grasp.z
-        && frames.drawer_grasp.z > frames.right_finger.z
+        && (frames.left_finger - frames.drawer_grasp).dot(&closing) > 0.0
+        && (frames.drawer_grasp - frames.right_finger).dot(&closing) > 0.0
+        && (frames.drawer_grasp - frames.robot_grasp)
+            .dot(&approach)
+            .abs()
+            <= PAD_HALF_LENGTH_M
 }
+
+/// Half the length of a finger pad along the approach axis, m (the finger
+/// collision box of assets/panda.urdf is 0.05 m long).
+pub const PAD_HALF_LENGTH_M: f64 = 0.025;
 
 /// The reward of one step.
 pub fn compute_reward(
@@ -168,7 +184,16 @@ mod tests {
         let frames = TaskFrames {
             robot_grasp: bar + Vector3::new(0.005, 0.0, 0.0),
             drawer_grasp: bar,
-            hand: Isometry3::identity(),
+            // Gripper forward (z) along the world x, fingers closing along
+            // the world vertical (its y).
+            hand: Isometry3::from_parts(
+                nalgebra::Translation3::from(bar),
+                nalgebra::UnitQuaternion::from_rotation_matrix(
+                    &nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(
+                        &[Vector3::y(), Vector3::z(), Vector3::x()],
+                    )),
+                ),
+            ),
             drawer: Isometry3::identity(),
             left_finger: bar + Vector3::new(0.0, 0.0, 0.02),
             right_finger: bar - Vector3::new(0.0, 0.0, 0.02),
@@ -203,6 +228,43 @@ mod tests {
             (a.grasp, a.overspeed, a.pregrasp, a.pull),
             (0.0, 0.0, 0.0, 0.0)
         );
+    }
+
+    /// A pinch rolled about the bar: the finger links' origins sit 0.045 m
+    /// behind the bar along the approach axis, so a roll of 0.3 rad moves
+    /// them ±13 mm vertically and the world-vertical test (left above the
+    /// bar, right below) failed a pinch whose pads both press on the bar.
+    #[test]
+    fn a_pinch_rolled_about_the_bar_is_a_grasp() {
+        let (_, upright) = setup(0.1, 0.01);
+        let held = ContactReport {
+            left_on_handle: true,
+            right_on_handle: true,
+            ..Default::default()
+        };
+        for roll in [-0.3, 0.0, 0.3] {
+            // Roll about the bar's axis (the hand's x), about the bar.
+            let r = nalgebra::UnitQuaternion::from_axis_angle(
+                &(upright.hand.rotation * Vector3::x_axis()),
+                roll,
+            ) * upright.hand.rotation;
+            let bar = upright.drawer_grasp;
+            let (y, z) = (r * Vector3::y(), r * Vector3::z());
+            let f = TaskFrames {
+                hand: Isometry3::from_parts(nalgebra::Translation3::from(bar - z * 0.1), r),
+                left_finger: bar - z * 0.045 + y * 0.01,
+                right_finger: bar - z * 0.045 - y * 0.01,
+                robot_grasp: bar,
+                ..upright
+            };
+            assert!(is_grasping(&f, &held), "roll {roll}");
+            // The same hand 4 cm short of the bar (the bar beyond the pads) is no grasp.
+            let short = TaskFrames {
+                robot_grasp: bar - z * 0.04,
+                ..f
+            };
+            assert!(!is_grasping(&short, &held), "roll {roll}: short of the bar");
+        }
     }
 
     #[test]

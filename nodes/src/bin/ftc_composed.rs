@@ -78,11 +78,11 @@ fn controller_parameters() -> ParamTable {
             ParameterValue::String(s)
                 if IkMode::from_name(s).is_ok() || s.ends_with(".onnx") => Ok(()),
             other => Err(format!(
-                "{other:?} is not an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle) or a policy file (*.onnx)"
+                "{other:?} is not an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle, ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle) or a policy file (*.onnx)"
             )),
         })
         .read_only()
-        .describe("the controller: an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle) or the path of a trained policy (*.onnx, checked against assets/task.yaml)")])
+        .describe("the controller: an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle, ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle) or the path of a trained policy (*.onnx, checked against assets/task.yaml)")])
     .expect("the controller parameter table is valid")
 }
 

@@ -21,7 +21,8 @@
 //!   modes, the joints it has declared failed.
 //!
 //! Parameters: `mode` (`ik` | `ik-closed-loop` | `ik-fault-aware` |
-//! `ik-fault-aware-oracle`, read-only: `-p mode:=...` at start),
+//! `ik-fault-aware-oracle` | `ik-qp` | `ik-qp-fault-aware` |
+//! `ik-qp-fault-aware-oracle`, read-only: `-p mode:=...` at start),
 //! `diagnostics_period_s`.
 //!
 //! The control path does not allocate once warm: the incoming messages are
@@ -62,7 +63,15 @@ use smol::{future::FutureExt as _, stream::StreamExt as _};
 fn parameters() -> ParamTable {
     ParamTable::new(vec![
         ParamSpec::string("mode", "ik")
-            .one_of(&["ik", "ik-closed-loop", "ik-fault-aware", "ik-fault-aware-oracle"])
+            .one_of(&[
+                "ik",
+                "ik-closed-loop",
+                "ik-fault-aware",
+                "ik-fault-aware-oracle",
+                "ik-qp",
+                "ik-qp-fault-aware",
+                "ik-qp-fault-aware-oracle",
+            ])
             .read_only()
             .describe("which IK controller: the paper's open-loop plan (ik), resolved-rate closed loop, fault-aware (detects a failed joint itself), or fault-aware told the faults by the simulator (oracle: the fault flags of each step's episode status; analysis only)"),
         ParamSpec::double("diagnostics_period_s", 0.5)
@@ -76,10 +85,13 @@ fn parameters() -> ParamTable {
 /// (`ik-fault-aware`) or the simulator's (oracle); `None` for the modes
 /// that assume a healthy arm.
 fn failed(lp: &ControlLoop<IkBaseline>) -> Option<&[bool; 7]> {
-    match lp.controller().mode() {
-        IkMode::FaultAware => Some(lp.controller().detector().failed()),
-        IkMode::FaultAwareOracle => Some(lp.oracle_faults()),
-        IkMode::Planned | IkMode::ClosedLoop => None,
+    let mode = lp.controller().mode();
+    if mode.is_oracle() {
+        Some(lp.oracle_faults())
+    } else if mode.detects_faults() {
+        Some(lp.controller().detector().failed())
+    } else {
+        None
     }
 }
 
@@ -141,7 +153,7 @@ impl Diagnostics {
     fn new(node: &str, mode: IkMode) -> Self {
         let mut builder = DiagnosticsBuilder::new();
         let controller = LoopStatus::new(&mut builder, node, "mode");
-        let detector = matches!(mode, IkMode::FaultAware | IkMode::FaultAwareOracle).then(|| {
+        let detector = (mode.is_oracle() || mode.detects_faults()).then(|| {
             let id = builder.add_status(&format!("{node}: fault detector"), node, &DETECTOR_KEYS);
             (
                 id,
@@ -174,7 +186,7 @@ impl Diagnostics {
         let b = &mut self.builder;
         let mode = lp.controller().mode();
         if let (Some((id, k)), Some(failed)) = (self.detector, failed(lp)) {
-            let source = if mode == IkMode::FaultAwareOracle {
+            let source = if mode.is_oracle() {
                 "oracle: the simulator's fault state"
             } else {
                 "detected"
@@ -193,7 +205,7 @@ impl Diagnostics {
                 );
             }
             b.set_value(id, k[0], JointList(failed));
-            if mode == IkMode::FaultAware {
+            if mode.detects_faults() {
                 b.set_value(id, k[1], DetectedAt(lp.controller()));
             } else {
                 b.set_value(id, k[1], "-");
@@ -247,7 +259,7 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
         node.domain_id()
     );
 
-    let mut lp = ControlLoop::new(controller, mode == IkMode::FaultAwareOracle);
+    let mut lp = ControlLoop::new(controller, mode.is_oracle());
     let mut diag = Diagnostics::new(names::ik_baseline::NODE, mode);
     let mut last_diag_at: Option<Instant> = None;
     let mut tick = smol::Timer::interval(Duration::from_millis(100));
@@ -299,7 +311,7 @@ mod tests {
     fn control_loop(mode: IkMode) -> ControlLoop<IkBaseline> {
         let task = Arc::new(TaskConfig::shipped().unwrap());
         let c = IkBaseline::new(mode, IkBaselineConfig::shipped().unwrap(), task).unwrap();
-        ControlLoop::new(c, mode == IkMode::FaultAwareOracle)
+        ControlLoop::new(c, mode.is_oracle())
     }
 
     fn start_pose() -> [f64; NUM_JOINTS] {

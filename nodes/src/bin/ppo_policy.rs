@@ -35,7 +35,7 @@
 //! `policies/default.onnx`; `ros2 param set /ppo_policy policy_path FILE`
 //! swaps, and a file that fails the checks is refused with the loader's
 //! reason), `controller` (`policy` | `ik` | `ik-closed-loop` |
-//! `ik-fault-aware`: a switch within one control step, the newcomer reset
+//! `ik-fault-aware` | `ik-qp` | `ik-qp-fault-aware`: a switch within one control step, the newcomer reset
 //! from the measured state and counting its steps from the switch; the
 //! `ik` mode's reset solves its whole plan, ~0.3 s, so it is planned on a
 //! thread of its own from the pose measured when asked, while the running

@@ -48,7 +48,7 @@ pub fn controller_by_name(
     }
     let mode = IkMode::from_name(name)?;
     let c = IkBaseline::new(mode, IkBaselineConfig::shipped()?, Arc::clone(cfg))?;
-    Ok((Box::new(c), mode == IkMode::FaultAwareOracle))
+    Ok((Box::new(c), mode.is_oracle()))
 }
 
 /// The simulator and its controller, stepped together.

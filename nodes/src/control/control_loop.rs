@@ -267,7 +267,7 @@ mod tests {
     fn control_loop(mode: IkMode) -> ControlLoop<IkBaseline> {
         let task = Arc::new(TaskConfig::shipped().unwrap());
         let c = IkBaseline::new(mode, IkBaselineConfig::shipped().unwrap(), task).unwrap();
-        ControlLoop::new(c, mode == IkMode::FaultAwareOracle)
+        ControlLoop::new(c, mode.is_oracle())
     }
 
     fn stamp(k: u32) -> Time {

@@ -12,11 +12,24 @@ use ftc_core::physics::NUM_JOINTS;
 use ftc_policy::PolicyController;
 
 /// The `controller` values a policy node accepts.
-pub const CONTROLLER_CHOICES: &[&str] = &["policy", "ik", "ik-closed-loop", "ik-fault-aware"];
+pub const CONTROLLER_CHOICES: &[&str] = &[
+    "policy",
+    "ik",
+    "ik-closed-loop",
+    "ik-fault-aware",
+    "ik-qp",
+    "ik-qp-fault-aware",
+];
 
 /// The IK modes a policy node can fall back to (not the oracle: it needs
 /// the simulator's fault flags).
-const IK_MODES: [IkMode; 3] = [IkMode::Planned, IkMode::ClosedLoop, IkMode::FaultAware];
+const IK_MODES: [IkMode; 5] = [
+    IkMode::Planned,
+    IkMode::ClosedLoop,
+    IkMode::FaultAware,
+    IkMode::Qp,
+    IkMode::QpFaultAware,
+];
 
 /// Which controller drives the arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
