@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -p ftc-cli
 mkdir -p results
-for c in ik ik-closed-loop ik-fault-aware ik-fault-aware-oracle; do
+for c in ik ik-closed-loop ik-fault-aware ik-fault-aware-oracle ik-qp ik-qp-fault-aware ik-qp-fault-aware-oracle; do
   ./target/release/ftc eval --controller "$c" --scenarios paper --episodes "${EPISODES:-100}" --seed 0 \
     --json "results/eval_$c.json" --md "results/eval_$c.md" --csv "results/eval_$c.csv" | tee "results/eval_$c.log"
 done

@@ -4,7 +4,8 @@
 #      (PAPER_EPISODES per scenario, default 100) and over the fault matrix
 #      (each of the seven arm joints × the fault models paper/locked/limp/weak
 #      × the paper's four schedules, EPISODES per cell, default 20), each cell
-#      compared with the oracle fault-aware IK -> results/report.{md,csv,json}
+#      compared with the QP IK told which joint failed (ik-qp-fault-aware-oracle)
+#      -> results/report.{md,csv,json}
 #   1b. `ftc eval` per controller over the paper's five scenarios and
 #      fault_mid_motion (PAPER_EPISODES each: the same episodes as the
 #      report's headline cells)
@@ -25,7 +26,7 @@ PAPER_EPISODES="${PAPER_EPISODES:-100}"
 SEED="${SEED:-0}"
 POLICY="${POLICY:-policies/default.onnx}"
 # The slow paper IK (its plan is solved per episode) last: a partial report is written after each controller.
-CONTROLLERS="${CONTROLLERS:-$POLICY,ik-fault-aware-oracle,ik-fault-aware,ik-closed-loop,ik}"
+CONTROLLERS="${CONTROLLERS:-$POLICY,ik-qp-fault-aware-oracle,ik-qp-fault-aware,ik-qp,ik-fault-aware-oracle,ik-fault-aware,ik-closed-loop,ik}"
 MACHINE="${MACHINE:-2-core dev box, no GPU}"
 STAGES="${STAGES:-report,eval}"
 PYTHON="${PYTHON:-.venv/bin/python}"
