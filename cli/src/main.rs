@@ -71,6 +71,28 @@ enum Command {
     /// × fault models × the paper's schedules), each cell compared with the
     /// oracle fault-aware IK; writes <out>.md, <out>.csv, <out>.json.
     Report(report::ReportArgs),
+    /// The per-cell feasibility bound: from each start pose, with the failed
+    /// joint held where its fault holds it, can the other six joints grasp
+    /// the bar (anywhere in the grasp set) and pull it out? The ceiling any
+    /// controller can reach in that cell (IK, offline, full fault knowledge).
+    Feasibility {
+        /// `all` (the seven arm joints) or a comma-separated list.
+        #[arg(long, default_value = "all")]
+        joints: String,
+        /// Comma-separated fault models: paper | locked | stuck_at:V (limp and
+        /// weak hold no angle and are reported as not checked).
+        #[arg(long, default_value = "paper,locked")]
+        models: String,
+        /// Start poses per cell (those of the evaluation's episodes 0..n).
+        #[arg(long, default_value_t = 20)]
+        starts: usize,
+        /// Base seed (as `ftc eval --seed`).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Write the cells as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// The fault campaign: random fault schedules under random actions;
     /// checks NaN, joint and speed limits and clean episode ends.
     Campaign {
@@ -355,6 +377,30 @@ fn run() -> Result<ExitCode> {
                 .collect::<Vec<_>>()
                 .join(" ");
             report::report_command(&cfg, a)?;
+        }
+        Command::Feasibility {
+            joints,
+            models,
+            starts,
+            seed,
+            json,
+        } => {
+            use ftc_core::report::feasibility;
+            let joints = ftc_core::report::parse_joints(&joints, &cfg)?;
+            let models = ftc_core::report::ModelChoice::parse_list(&models)?;
+            let ik = ftc_core::controller::IkBaselineConfig::shipped()?;
+            let started = std::time::Instant::now();
+            let cells = feasibility::feasibility_table(&cfg, &ik, &joints, &models, starts, seed)?;
+            println!("{}", feasibility::feasibility_markdown(&cells));
+            eprintln!(
+                "{} cells × {starts} start poses in {:.1} s",
+                cells.len(),
+                started.elapsed().as_secs_f64()
+            );
+            if let Some(p) = json {
+                std::fs::write(&p, serde_json::to_string_pretty(&cells)?)
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
         }
         Command::Campaign { episodes, seed } => {
             let started = std::time::Instant::now();

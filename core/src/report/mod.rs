@@ -15,6 +15,7 @@
 //! power than comparing two Wilson intervals) and never marks a cell on a
 //! lower point estimate that chance explains (e.g. 19 of 20 against 20 of 20).
 
+pub mod feasibility;
 pub mod trace;
 
 use std::fmt::Write as _;
@@ -293,6 +294,11 @@ pub struct Report {
     pub runs: Vec<ControllerRun>,
     /// Index into `runs` of the yardstick (the first oracle controller).
     pub yardstick: Option<usize>,
+    /// The feasibility bound per (joint, model) of the matrix, over the
+    /// start poses of the matrix's `episodes` ([`feasibility`]).
+    pub feasibility: Vec<feasibility::FeasibilityCell>,
+    /// The bound for the paper's fault over the headline cells' `paper_episodes` start poses.
+    pub headline_feasibility: Option<feasibility::FeasibilityCell>,
 }
 
 /// `P(X ≥ b)` for `X ~ Bin(b + c, ½)`: the exact one-sided McNemar p-value
@@ -377,7 +383,35 @@ pub fn run_report(
         cells: cells.clone(),
         runs: Vec::new(),
         yardstick: None,
+        feasibility: Vec::new(),
+        headline_feasibility: None,
     };
+    // The ceiling first: it needs no controller.
+    let ik = crate::controller::IkBaselineConfig::shipped()?;
+    let mut joints: Vec<String> = Vec::new();
+    for c in &report.cells {
+        if !c.joint.is_empty() && !joints.contains(&c.joint) {
+            joints.push(c.joint.clone());
+        }
+    }
+    report.feasibility =
+        feasibility::feasibility_table(cfg, &ik, &joints, &report.models, episodes, seed)?;
+    if report
+        .cells
+        .iter()
+        .any(|c| c.headline() && !c.joint.is_empty())
+    {
+        let paper = ModelChoice::parse("paper")?;
+        report.headline_feasibility = feasibility::feasibility_table(
+            cfg,
+            &ik,
+            &[PAPER_JOINT.to_string()],
+            &[paper],
+            paper_episodes,
+            seed,
+        )?
+        .pop();
+    }
     let mut oracle_flags = Vec::new();
     for spec in controllers {
         let started = Instant::now();
@@ -584,6 +618,20 @@ impl Report {
                 }
                 s.push('\n');
             }
+            if let Some(f) = &self.headline_feasibility {
+                writeln!(
+                    s,
+                    "\nFeasibility ceiling for the paper's fault (`ftc feasibility`: with panda_joint3 held at 0 rad from the start, a grasp within the grasp set and the whole pull exist for the other joints, within their limits): \
+                     {} of {} start poses, {:.0} % [{:.0}, {:.0}] (a grasp alone: {}).",
+                    f.feasible,
+                    f.starts,
+                    100.0 * f.feasible_rate,
+                    100.0 * f.feasible_interval.0,
+                    100.0 * f.feasible_interval.1,
+                    f.grasp_feasible
+                )
+                .ok();
+            }
             s += "\nSuccessful episodes that finished before the fault schedule last changes state (the onset; for works_second_half the recovery at step 255; e.g. done before step 255 in works_first_half), \
                   where the row only repeats the `no_fault` or `permanent` episode of the same seed:\n\n";
             self.finished_before_lines(&mut s, &paper, |k| self.cells[k].scenario.clone());
@@ -663,8 +711,8 @@ impl Report {
         }
         for m in &self.models {
             writeln!(s, "\n## Fault model: {}\n", model_title(m)).ok();
-            s += "Success % [95 % CI] per schedule and faulted joint.\n\n";
-            self.controller_table_header(&mut s, &["schedule", "joint"]);
+            s += "Success % [95 % CI] per schedule and faulted joint. Ceiling = the feasibility bound (`ftc feasibility`): the share of the cell's start poses from which, with the joint held where this fault holds it from the start, the other joints can grasp the bar and pull it out within their limits (\"–\": the model holds no angle, not checked).\n\n";
+            self.controller_table_header(&mut s, &["schedule", "joint", "ceiling"]);
             let mut model_cells = Vec::new();
             for sc in EVAL_SCENARIOS.iter().skip(1) {
                 for j in &joints {
@@ -672,7 +720,14 @@ impl Report {
                         continue;
                     };
                     model_cells.push(k);
-                    write!(s, "| {sc} | {j} |").ok();
+                    let ceiling = self
+                        .feasibility
+                        .iter()
+                        .find(|f| f.joint == *j && f.model == m.name && f.checked)
+                        .map_or("–".to_string(), |f| {
+                            format!("{:.0}", 100.0 * f.feasible_rate)
+                        });
+                    write!(s, "| {sc} | {j} | {ceiling} |").ok();
                     for r in &self.runs {
                         write!(s, " {}{} |", pct_ci(&r.results[k]), mark(&r.comparisons[k])).ok();
                     }
@@ -888,6 +943,8 @@ mod tests {
             cells: Vec::new(),
             runs: vec![run("ik"), run("ik-fault-aware")],
             yardstick: None,
+            feasibility: Vec::new(),
+            headline_feasibility: None,
         };
         let mut s = String::new();
         report.controller_table_header(&mut s, &["schedule", "joint"]);
@@ -953,6 +1010,8 @@ mod tests {
             cells: cells.clone(),
             runs: vec![run("ik", true), run("slow", false)],
             yardstick: None,
+            feasibility: Vec::new(),
+            headline_feasibility: None,
         };
         assert_eq!(report.headline_cells().len(), 6);
         let md = report.to_markdown("");
