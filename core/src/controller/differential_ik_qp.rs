@@ -150,6 +150,28 @@ pub struct QpIkTask<'a> {
     /// Failed joints' measured displacement per cycle (rad); `None` for a
     /// joint the controller moves.
     pub exogenous: &'a [Option<f64>; N],
+    /// While holding the bar: the along-bar position error (m) and the roll
+    /// error about the bar (rad) the grasp was taken at, to be kept; `None`
+    /// leaves both free within their bands.
+    pub held_free_axes: Option<[f64; 2]>,
+}
+
+impl DifferentialIkQp {
+    /// The along-bar position error (m) and the roll error about the bar
+    /// (rad) of the pose at `q` against `target`, in the grasp frame: the
+    /// values [`QpIkTask::held_free_axes`] keeps.
+    pub fn free_axes_error(
+        kin: &ArmKinematics,
+        q: &JointVector,
+        target: &Isometry3<f64>,
+        grasp_frame: &UnitQuaternion<f64>,
+    ) -> [f64; 2] {
+        let pose = kin.forward(q);
+        let rgt = grasp_frame.to_rotation_matrix().into_inner().transpose();
+        let ep = rgt * (target.translation.vector - pose.translation.vector);
+        let eo = rgt * orientation_error(&target.rotation, &pose.rotation);
+        [ep.x, eo.x]
+    }
 }
 
 /// What the last solve did.
@@ -309,16 +331,23 @@ impl DifferentialIkQp {
         let (wp, wo) = (self.cfg.position_weight, self.cfg.orientation_weight);
         let mut e = Vector6::new(ep.x, ep.y, ep.z, eo.x, eo.y, eo.z) * self.cfg.task_gain;
         let mut w = Vector6::new(wp, wp, wp, wo, wo, wo);
-        // The free axes: along the bar (G x) and the roll about it.
-        let (along, roll) = (dead_band(ep.x, self.cfg.bar_slack_m), {
-            dead_band(eo.x, self.cfg.bar_rotation_tolerance_rad)
-        });
+        // The free axes: along the bar (G x) and the roll about it: free
+        // within their bands while reaching for the bar, held where the
+        // grasp took them while holding it (pads sliding along a bar they
+        // squeeze at 40 N, or twisting it, push the hand).
+        let (along, roll) = match task.held_free_axes {
+            None => (
+                dead_band(ep.x, self.cfg.bar_slack_m),
+                dead_band(eo.x, self.cfg.bar_rotation_tolerance_rad),
+            ),
+            Some([a, r]) => (ep.x - a, eo.x - r),
+        };
         e[0] = along * self.cfg.task_gain;
         e[3] = roll * self.cfg.task_gain;
-        if along == 0.0 {
+        if task.held_free_axes.is_none() && along == 0.0 {
             w[0] *= self.cfg.free_axis_weight;
         }
-        if roll == 0.0 {
+        if task.held_free_axes.is_none() && roll == 0.0 {
             w[3] *= self.cfg.free_axis_weight;
         }
         // P = Jᵀ W² J + (posture + damping) I; q = −Jᵀ W² e − posture·x_post.
@@ -500,6 +529,7 @@ mod tests {
                     posture: Some(&q0),
                     previous: &prev,
                     exogenous: &[None; 7],
+                    held_free_axes: None,
                 },
             );
             assert!(qp.info().solved);
@@ -543,6 +573,7 @@ mod tests {
                 posture: Some(&q),
                 previous: &JointVector::zeros(),
                 exogenous: &exo,
+                held_free_axes: None,
             },
         );
         assert!(qp.info().solved);
@@ -568,6 +599,7 @@ mod tests {
                 posture: Some(&q),
                 previous: &JointVector::zeros(),
                 exogenous: &[None; 7],
+                held_free_axes: None,
             },
         );
         assert!(x[3] <= 1e-9, "{x}");

@@ -170,6 +170,7 @@ pub struct IkBaseline {
     qp: Option<DifferentialIkQp>,
     posture: JointVector,
     previous_step: JointVector,
+    held_free_axes: Option<[f64; 2]>,
 }
 
 impl IkBaseline {
@@ -195,6 +196,7 @@ impl IkBaseline {
         Ok(Self {
             qp,
             posture: JointVector::zeros(),
+            held_free_axes: None,
             previous_step: JointVector::zeros(),
             max_velocity,
             detector: FaultDetector::new(cfg.detect_threshold_rad, cfg.detect_window_steps),
@@ -341,6 +343,24 @@ impl IkBaseline {
                 self.posture[i] = measured[i];
             }
         }
+        // Holding the bar (closing on it, pulling): the free axes stay where
+        // the grasp took them.
+        let holding = self.trajectory.as_ref().is_some_and(|t| {
+            matches!(
+                t.phase(input.time_s + self.dt),
+                super::Phase::Close | super::Phase::Pull | super::Phase::Hold
+            )
+        });
+        if !holding {
+            self.held_free_axes = None;
+        } else if self.held_free_axes.is_none() {
+            self.held_free_axes = Some(DifferentialIkQp::free_axes_error(
+                &self.kin,
+                &base,
+                target,
+                &grasp_frame,
+            ));
+        }
         let qp = self.qp.as_mut().expect("a QP mode has its QP");
         let x = qp.solve(
             &self.kin,
@@ -351,6 +371,7 @@ impl IkBaseline {
                 posture: Some(&self.posture),
                 previous: &self.previous_step,
                 exogenous: &exogenous,
+                held_free_axes: self.held_free_axes,
             },
         );
         self.previous_step = x;
@@ -375,6 +396,7 @@ impl Controller for IkBaseline {
         self.detector.reset();
         self.reference = None;
         self.posture = q0;
+        self.held_free_axes = None;
         self.previous_step = JointVector::zeros();
         if self.mode == IkMode::Planned && self.trajectory.is_some() {
             self.make_plan(&q0);
