@@ -2,6 +2,10 @@
 
     python3 scripts/results_table.py results/eval_policy_default.json results/eval_ik*.json
     python3 scripts/results_table.py --motion results/eval_ik-fault-aware.json
+    python3 scripts/results_table.py --report results/report.json
+
+With `--report`: the same table from `ftc report --out` JSON, over its headline cells (no fault and
+the paper's fault on panda_joint3 under each schedule), every controller of the report.
 
 One row per scenario, one column per controller: strict success % with its
 95 % Wilson interval, the paper's success %, and the reflexes that ended
@@ -53,9 +57,22 @@ def motion(paths: list[str]) -> None:
             )
 
 
+def report(path: str) -> None:
+    doc = json.loads(Path(path).read_text())
+    names = [c["controller"] for c in doc["controllers"]]
+    rows = [c for c in doc["cells"] if c["headline_cell"]]
+    print("| scenario | " + " | ".join(f"`{n}`" for n in names) + " |")
+    print("|---" * (len(names) + 1) + "|")
+    for c in rows:
+        print(f"| {c['scenario']} | " + " | ".join(cell(c["results"][n]) for n in names) + " |")
+
+
 def main(paths: list[str]) -> None:
     if paths and paths[0] == "--motion":
         motion(paths[1:])
+        return
+    if paths and paths[0] == "--report":
+        report(paths[1])
         return
     runs = [json.loads(Path(p).read_text()) for p in paths]
     scenarios = [r["scenario"] for r in runs[0]["scenarios"]]

@@ -839,6 +839,8 @@ impl Report {
             "rule": rule_text(self.yardstick.map(|y| self.runs[y].controller.as_str())),
             "yardstick": self.yardstick.map(|y| self.runs[y].controller.clone()),
             "controllers": self.runs,
+            "feasibility": self.feasibility,
+            "headline_feasibility": self.headline_feasibility,
             "cells": cells,
         })
     }

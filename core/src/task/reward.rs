@@ -65,8 +65,8 @@ pub fn is_grasping(frames: &TaskFrames, contacts: &ContactReport) -> bool {
     let approach = frames.hand.rotation * nalgebra::Vector3::z();
     contacts.left_on_handle
         && contacts.right_on_handle
-        && (frames.left_finger - frames.drawer_grasp).dot(&closing) > 0.0
-        && (frames.drawer_grasp - frames.right_finger).dot(&closing) > 0.0
+        && (frames.left_finger - frames.drawer_grasp).dot(&closing) >= PAD_MIN_CLEARANCE_M
+        && (frames.drawer_grasp - frames.right_finger).dot(&closing) >= PAD_MIN_CLEARANCE_M
         && (frames.drawer_grasp - frames.robot_grasp)
             .dot(&approach)
             .abs()
@@ -76,6 +76,13 @@ pub fn is_grasping(frames: &TaskFrames, contacts: &ContactReport) -> bool {
 /// Half the length of a finger pad along the approach axis, m (the finger
 /// collision box of assets/panda.urdf is 0.05 m long).
 pub const PAD_HALF_LENGTH_M: f64 = 0.025;
+
+/// How far each pad's inner face must be from the bar's centre along the
+/// closing axis, m: half the handle bar's 0.01 m radius (assets/cabinet.urdf).
+/// Closed fingers pressing the bar with their tips have both faces at the
+/// centre (`a_hook_with_closed_fingers_is_no_grasp`); a pinch has them a
+/// radius away.
+pub const PAD_MIN_CLEARANCE_M: f64 = 0.005;
 
 /// The reward of one step.
 pub fn compute_reward(
