@@ -64,7 +64,7 @@ impl Active {
 /// The policy and the IK controllers, all built up front, one of them active.
 pub struct Switchable {
     policy: Box<PolicyController>,
-    ik: [Box<IkBaseline>; 3],
+    ik: [Box<IkBaseline>; IK_MODES.len()],
     active: Active,
 }
 
@@ -76,9 +76,16 @@ impl Switchable {
         ik: &IkBaselineConfig,
     ) -> ftc_core::error::Result<Self> {
         let make = |m| IkBaseline::new(m, ik.clone(), Arc::clone(task)).map(Box::new);
+        let mut built = Vec::with_capacity(IK_MODES.len());
+        for m in IK_MODES {
+            built.push(make(m)?);
+        }
+        let ik = built
+            .try_into()
+            .unwrap_or_else(|_| unreachable!("one controller per IK mode"));
         Ok(Self {
             policy,
-            ik: [make(IK_MODES[0])?, make(IK_MODES[1])?, make(IK_MODES[2])?],
+            ik,
             active: Active::Policy,
         })
     }
@@ -158,5 +165,48 @@ mod tests {
         }
         assert!(Active::parse("ik-fault-aware-oracle").is_none());
         assert!(Active::parse("hold").is_none());
+    }
+
+    /// The IK controllers were a fixed array of three: selecting a fourth
+    /// mode (`ik-qp`) indexed past it, and the `/ppo_policy` node never
+    /// switched to it.
+    #[test]
+    fn every_ik_choice_is_built_and_drives_the_arm() {
+        let task = Arc::new(TaskConfig::shipped().unwrap());
+        let file = ftc_core::assets::asset("task.yaml");
+        let version = ftc_policy::task_version_of_file(&file).unwrap();
+        let policy = crate::control::swap::load_policy(
+            &ftc_core::assets::assets_dir().join("../policies/default.onnx"),
+            &task,
+            &version,
+        )
+        .unwrap();
+        let mut s = Switchable::new(
+            Box::new(policy),
+            &task,
+            &IkBaselineConfig::shipped().unwrap(),
+        )
+        .unwrap();
+        let start = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785, 0.035, 0.035];
+        for c in CONTROLLER_CHOICES {
+            let a = Active::parse(c).unwrap();
+            s.select(a);
+            s.reset(&start);
+            let mut out = [f64::NAN; NUM_JOINTS];
+            s.update(
+                &ControllerInput {
+                    step: 0,
+                    time_s: 0.0,
+                    position: &start,
+                    velocity: &[0.0; NUM_JOINTS],
+                    drawer_position: 0.0,
+                    drawer_velocity: 0.0,
+                    oracle_faults: None,
+                },
+                &mut out,
+            );
+            assert_eq!(s.name(), *c);
+            assert!(out.iter().all(|x| x.is_finite()), "{c}: {out:?}");
+        }
     }
 }
