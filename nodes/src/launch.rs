@@ -55,7 +55,9 @@ const SETTLE_BEFORE_RESET: Duration = Duration::from_millis(20);
 /// launcher starts higher to keep out of its way).
 const AUTO_DOMAINS: std::ops::RangeInclusive<u16> = 40..=env::DOMAIN_ID_MAX;
 
-/// The IK modes the `ik_baseline` node runs.
+/// The IK modes the `ik_baseline` node runs: the names of
+/// [`ftc_core::controller::IkMode::ALL`] (`ik_modes_are_the_cores`), as
+/// its `mode` parameter accepts them.
 pub const IK_MODES: [&str; 7] = [
     "ik",
     "ik-closed-loop",
@@ -1247,6 +1249,15 @@ mod sys {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ik_modes_are_the_cores() {
+        let core: Vec<&str> = ftc_core::controller::IkMode::ALL
+            .iter()
+            .map(|m| m.name())
+            .collect();
+        assert_eq!(IK_MODES.to_vec(), core);
+    }
 
     fn status(episode: u32, step: u32, success: bool) -> EpisodeStatus {
         EpisodeStatus {

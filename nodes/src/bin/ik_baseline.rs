@@ -63,15 +63,7 @@ use smol::{future::FutureExt as _, stream::StreamExt as _};
 fn parameters() -> ParamTable {
     ParamTable::new(vec![
         ParamSpec::string("mode", "ik")
-            .one_of(&[
-                "ik",
-                "ik-closed-loop",
-                "ik-fault-aware",
-                "ik-fault-aware-oracle",
-                "ik-qp",
-                "ik-qp-fault-aware",
-                "ik-qp-fault-aware-oracle",
-            ])
+            .one_of(&ftc_nodes::launch::IK_MODES)
             .read_only()
             .describe("which IK controller: the paper's open-loop plan (ik), resolved-rate closed loop, fault-aware (detects a failed joint itself), or fault-aware told the faults by the simulator (oracle: the fault flags of each step's episode status; analysis only)"),
         ParamSpec::double("diagnostics_period_s", 0.5)
