@@ -3,12 +3,13 @@
 
 Builds the MuJoCo model from OUR assets (assets/panda.urdf and
 assets/cabinet.urdf through MuJoCo's URDF importer, joined with MjSpec and
-placed as assets/task.yaml places them), with the task's drives: position
-actuators kp 80 / kv 4 limited to ±87 / ±12 N·m on the arm, kp 2000 / kv 100
-limited to ±100 N on the fingers, gravity compensation routed through the
-actuators (so it counts against the same limits, as in ftc), armature 0.1,
-the drawer's closing spring 10 N/m, damping 5 + 1 N·s/m and Coulomb friction
-2 N, contact friction 1, dt 1/120 s, 2 physics steps per control step.
+placed as assets/task.yaml places them), with the task's drives and scene as
+assets/task.yaml declares them: position actuators with the arm's and the
+fingers' stiffness, damping and effort limits, gravity compensation routed
+through the actuators (so it counts against the same limits, as in ftc), the
+arm's and fingers' armature, the drawer's closing spring and damping (plus the
+URDF's runner damping and Coulomb friction), contact friction, the floor, the
+self-collision pairs, dt and decimation.
 
 It first runs ftc's Rust bench (`cargo bench -p ftc-core --bench env` with
 FTC_BENCH_SKIP_CRITERION=1), which prints rapier's figures and hands over
@@ -21,6 +22,11 @@ control steps per second, median of --repeats runs, by the CPU time of the
 measuring thread (robust to a loaded machine) and by the wall clock.
 
     .venv/bin/python scripts/bench_mujoco.py [--repeats 9] [--no-cargo JSON]
+    .venv/bin/python scripts/bench_mujoco.py --quick    # < 2 min: 3 repeats, C rollouts only
+
+The last line is `rapier/mujoco per-step: holding X.XX, contact Y.YY`: the
+per-step cost ratio of ftc's DrawerEnv to MuJoCo's C rollout, holding the
+start pose in free space and in the IK episode's grasp-and-pull phase.
 """
 
 from __future__ import annotations
@@ -39,30 +45,44 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import yaml
 from mujoco import rollout
 
 ROOT = Path(__file__).resolve().parent.parent
 ASSETS = ROOT / "assets"
 
-ARM = [f"panda_joint{i}" for i in range(1, 8)]
-FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
-ARM_EFFORT = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
-ARM_KP, ARM_KV = 80.0, 4.0
-FINGER_KP, FINGER_KV, FINGER_EFFORT = 2000.0, 100.0, 100.0
-ARMATURE = 0.1
-DRAWER_JOINT = "drawer_top_joint"
-DRAWER_STIFFNESS = 10.0
-DRAWER_CLOSING_DAMPING = 1.0  # added to the URDF runner damping (5.0)
-ROBOT_POS, ROBOT_YAW = (1.0, 0.0, 0.0), math.pi
-CABINET_POS = (0.0, 0.0, 0.4)
-DT, DECIMATION = 1.0 / 120.0, 2
-FRICTION = 1.0
+TASK = yaml.safe_load((ASSETS / "task.yaml").read_text())
+ARM = TASK["robot"]["arm_joints"]
+FINGERS = TASK["robot"]["finger_joints"]
+_ACT = TASK["actuators"]
+ARM_EFFORT = [float(x) for x in _ACT["arm"]["effort"]]
+ARM_KP, ARM_KV = float(_ACT["arm"]["stiffness"]), float(_ACT["arm"]["damping"])
+FINGER_KP, FINGER_KV = float(_ACT["fingers"]["stiffness"]), float(_ACT["fingers"]["damping"])
+FINGER_EFFORT = float(_ACT["fingers"]["effort"])
+ARM_ARMATURE, FINGER_ARMATURE = float(_ACT["arm_armature"]), float(_ACT["finger_armature"])
+DRAWER_JOINT = TASK["drawer"]["joint"]
+DRAWER_STIFFNESS = float(TASK["drawer"]["closing_stiffness"])
+DRAWER_CLOSING_DAMPING = float(TASK["drawer"]["closing_damping"])  # added to the URDF runner damping
+_SCENE = TASK["scene"]
+ROBOT_POS, ROBOT_YAW = tuple(_SCENE["robot_base"]["xyz"]), float(_SCENE["robot_base"]["rpy"][2])
+CABINET_POS = tuple(_SCENE["cabinet_base"]["xyz"])
+DT, DECIMATION = float(TASK["timing"]["physics_dt_s"]), int(TASK["timing"]["decimation"])
+FRICTION = float(_SCENE["friction"])
+FLOOR = _SCENE["floor"]
+SELF_COLLISION = [tuple(p) for p in _SCENE["self_collision"]]
 SINE_AMPLITUDE, SINE_PERIOD = 0.15, 2.0
 FREE_STEPS = 1000
 
-# Collision classes as in ftc: the arm touches the cabinet and the drawer,
-# never itself; the drawer never touches the carcass.
-ARM_BIT, CABINET_BIT, DRAWER_BIT = 1, 2, 4
+# Collision classes as in ftc: the arm touches the cabinet, the drawer and
+# the floor; the drawer never touches the carcass; the arm's links touch each
+# other only in the task's self-collision pairs (explicit contact pairs).
+ARM_BIT, CABINET_BIT, DRAWER_BIT, FLOOR_BIT = 1, 2, 4, 8
+
+def collision_link(body: str) -> str:
+    """The self-collision link a robot body counts as: links named in no pair
+    (the hand, the fingers) count as the nearest arm link above them (link 7)."""
+    named = {name for pair in SELF_COLLISION for name in pair}
+    return body if body in named else "panda_link7"
 
 
 def build_model() -> tuple[mujoco.MjModel, dict]:
@@ -73,14 +93,18 @@ def build_model() -> tuple[mujoco.MjModel, dict]:
     tcp = robot.body("panda_hand_tcp")
     tcp.add_site(name="tcp")
 
-    for g in robot.geoms:
-        g.contype, g.conaffinity = ARM_BIT, CABINET_BIT | DRAWER_BIT
-        g.friction = [FRICTION, 0.005, 0.0001]
+    link_geoms: dict[str, list[str]] = {}
+    for b in robot.bodies:
+        for i, g in enumerate(b.geoms):
+            g.name = f"{b.name}_geom{i}"
+            g.contype, g.conaffinity = ARM_BIT, CABINET_BIT | DRAWER_BIT | FLOOR_BIT
+            g.friction = [FRICTION, 0.005, 0.0001]
+            link_geoms.setdefault(collision_link(b.name), []).append(g.name)
     for b in robot.bodies:
         if b.name not in ("world", "panda_link0"):
             b.gravcomp = 1.0
     for j in robot.joints:
-        j.armature = ARMATURE
+        j.armature = ARM_ARMATURE if j.name in ARM else FINGER_ARMATURE
         j.damping = [0.0, 0.0, 0.0]
         j.actgravcomp = 1
         effort = ARM_EFFORT[ARM.index(j.name)] if j.name in ARM else FINGER_EFFORT
@@ -113,6 +137,17 @@ def build_model() -> tuple[mujoco.MjModel, dict]:
     cframe = spec.worldbody.add_frame(pos=list(CABINET_POS), quat=[1.0, 0.0, 0.0, 0.0])
     spec.attach(robot, frame=rframe, prefix="robot/")
     spec.attach(cabinet, frame=cframe, prefix="cabinet/")
+    sx, sy, sz = (float(x) for x in FLOOR["size_m"])
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=[sx / 2, sy / 2, sz / 2],
+        pos=[0.0, 0.0, float(FLOOR["top_z_m"]) - sz / 2], contype=FLOOR_BIT, conaffinity=ARM_BIT,
+        friction=[FRICTION, 0.005, 0.0001],
+    )
+    for a, b in SELF_COLLISION:
+        for ga in link_geoms.get(a, []):
+            for gb in link_geoms.get(b, []):
+                spec.add_pair(geomname1="robot/" + ga, geomname2="robot/" + gb, condim=3,
+                              friction=[FRICTION, FRICTION, 0.005, 0.0001, 0.0001])
 
     for name in ARM + FINGERS:
         j = spec.joint("robot/" + name)
@@ -259,9 +294,12 @@ def run_cargo(json_path: Path, repeats: int) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--quick", action="store_true", help="3 repeats and MuJoCo's C rollouts only (< 2 min)")
     ap.add_argument("--no-cargo", metavar="JSON", help="reuse a JSON written by the Rust bench instead of running it")
     ap.add_argument("--out", metavar="JSON", help="write the figures here")
     args = ap.parse_args()
+    if args.quick:
+        args.repeats = min(args.repeats, 3)
 
     if args.no_cargo:
         json_path = Path(args.no_cargo)
@@ -300,7 +338,8 @@ def main() -> int:
     }
     mj = {}
     for name, targets in cases.items():
-        mj[name + "/python"] = timed(args.repeats, python_loop(model, names, q0, targets))
+        if not args.quick:
+            mj[name + "/python"] = timed(args.repeats, python_loop(model, names, q0, targets))
         mj[name + "/rollout"] = timed(args.repeats, c_rollout(model, names, q0, targets))
     if first is not None:
         mj["contact_grasp_phase/rollout"] = timed(
@@ -324,17 +363,20 @@ def main() -> int:
     ratios = {}
     fmt = lambda cpu, wall: f"{cpu:9.0f} [{wall:8.0f}]"
     for case, phys, envk in rows:
-        ro, py = mj[case + "/rollout"], mj[case + "/python"]
+        ro, py = mj[case + "/rollout"], mj.get(case + "/python")
         rp, re_ = r[phys], r[envk]
+        py_cell = fmt(py["cpu"], py["wall"]) if py else "-"
         print(
-            f"{case:24} {fmt(ro['cpu'], ro['wall']):>22} {fmt(py['cpu'], py['wall']):>22} "
+            f"{case:24} {fmt(ro['cpu'], ro['wall']):>22} {py_cell:>22} "
             f"{fmt(rp['cpu']['median'], rp['wall']['median']):>22} {fmt(re_['cpu']['median'], re_['wall']['median']):>22}"
         )
         # Per-step cost ratio = rate ratio inverted.
         ratios[case] = {
             "physics_vs_rollout": ro["cpu"] / rust_cpu(phys),
-            "env_vs_python_loop": py["cpu"] / rust_cpu(envk),
+            "env_vs_rollout": ro["cpu"] / rust_cpu(envk),
         }
+        if py:
+            ratios[case]["env_vs_python_loop"] = py["cpu"] / rust_cpu(envk)
     if "contact_grasp_phase/rollout" in mj and "contact_replay_grasping" in r:
         ro = mj["contact_grasp_phase/rollout"]
         re_ = r["contact_replay_grasping"]
@@ -348,6 +390,8 @@ def main() -> int:
     for case, v in ratios.items():
         print("  " + case + ": " + ", ".join(f"{k} {x:.1f}x" for k, x in v.items()))
 
+    contact = ratios.get("grasp_phase", {}).get("env_vs_rollout", float("nan"))
+    headline = {"holding": ratios["free_hold"]["env_vs_rollout"], "contact": contact}
     if args.out:
         Path(args.out).write_text(
             json.dumps(
@@ -355,11 +399,13 @@ def main() -> int:
                     "mujoco": mj,
                     "rapier": r,
                     "ratios": ratios,
+                    "headline": headline,
                     "mujoco_replay": {"drawer_end": drawer[-1], "grasp_steps": n_grasp, **solver},
                 },
                 indent=1,
             )
         )
+    print(f"rapier/mujoco per-step: holding {headline['holding']:.2f}, contact {headline['contact']:.2f}")
     return 0
 
 
