@@ -16,17 +16,17 @@ phase() {
 
 phase cargo fmt --all -- --check
 phase cargo clippy --workspace --all-targets -- -D warnings
+# The venv and the interface packages first: some Rust tests check against
+# the ROS 2 files installed there (msgs/tests/msg_files_match_structs.rs),
+# and under CI=true a missing build product fails a test instead of skipping it.
+phase scripts/setup-python.sh
+phase scripts/build-interfaces.sh .venv
 phase cargo test --workspace --release
 # Every binary and example in one build with cargo test's features: a no-op
 # link step here, and the Python tests' own build call (tests/cargo_artifacts.py)
 # finds everything built.
 phase cargo build --workspace --release --bins --examples
-
-if [ -d training ] || [ -d tests/ros ]; then
-  phase scripts/setup-python.sh
-  if [ -x training/build.sh ]; then phase training/build.sh .venv; fi
-  if [ -x scripts/build-interfaces.sh ]; then phase scripts/build-interfaces.sh .venv; fi
-  phase .venv/bin/ruff check training tests scripts
-  phase .venv/bin/python -m pytest -q --durations=15 training tests
-fi
+phase training/build.sh .venv
+phase .venv/bin/ruff check training tests scripts
+phase .venv/bin/python -m pytest -q --durations=15 training tests
 echo "== [$((SECONDS - t0)) s] all passed" >&2

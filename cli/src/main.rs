@@ -457,7 +457,10 @@ fn run() -> Result<ExitCode> {
             in_process: true,
             ..
         } => {
-            println!("ftc demo: a Franka Panda must open a drawer (FACTS: success = drawer open > 0.37 m within 8.3 s).\n");
+            println!(
+                "ftc demo: a Franka Panda must open a drawer ({}).\n",
+                success_rule(&cfg)
+            );
             let mut outcomes = Vec::new();
             for (title, c, s) in DEMO_ACTS {
                 let stats = episode(&cfg, &demo_controller(c), s, seed)?;
@@ -515,8 +518,17 @@ fn demo_controller(c: &str) -> String {
     p.canonicalize().unwrap_or(p).display().to_string()
 }
 
-/// `ftc demo`: the three acts, each a lockstep launch of the graph on a
-/// domain of its own.
+/// The task's success rule in words, from the task config.
+fn success_rule(cfg: &TaskConfig) -> String {
+    format!(
+        "success = drawer open > {:.2} m within {:.1} s",
+        cfg.success.drawer_open_m,
+        f64::from(cfg.timing.episode_steps) * cfg.timing.control_dt_s()
+    )
+}
+
+/// `ftc demo`: the four acts ([`DEMO_ACTS`]), each a lockstep launch of the
+/// graph on a domain of its own.
 fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Result<ExitCode> {
     let bin_dir = node_bin_dir(bin_dir)?;
     for (_, c, _) in DEMO_ACTS {
@@ -525,8 +537,9 @@ fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Res
         )?;
     }
     println!(
-        "ftc demo: a Franka Panda must open a drawer (success = drawer open > 0.37 m within 8.3 s).\n\
-         Each act runs the ROS 2 graph: panda_sim and the controller as separate processes, in lockstep.\n"
+        "ftc demo: a Franka Panda must open a drawer ({}).\n\
+         Each act runs the ROS 2 graph: panda_sim and the controller as separate processes, in lockstep.\n",
+        success_rule(cfg)
     );
     let shutdown = ShutdownFlag::install()?;
     let mut next_domain = 40;

@@ -304,7 +304,9 @@ pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
     let denom = 1.0 + z * z / n;
     let centre = (p + z * z / (2.0 * n)) / denom;
     let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
-    ((centre - half).max(0.0), (centre + half).min(1.0))
+    // The interval contains p: clamped there too, since rounding put the lower
+    // end of 0 successes at 5.6e-17 (above the rate it bounds).
+    ((centre - half).clamp(0.0, p), (centre + half).clamp(p, 1.0))
 }
 
 /// Runs `episodes` episodes of each scenario with a fresh controller from
@@ -546,6 +548,18 @@ pub fn to_csv(controller: &str, rows: &[ScenarioResult]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wilson_interval_of_no_successes_starts_at_zero() {
+        for n in [1, 3, 10, 100, 1000] {
+            let (lo, hi) = wilson_interval(0, n);
+            assert_eq!(lo, 0.0, "n = {n}");
+            assert!(hi > 0.0);
+            let (lo, hi) = wilson_interval(n, n);
+            assert_eq!(hi, 1.0, "n = {n}");
+            assert!(lo < 1.0);
+        }
+    }
 
     #[test]
     fn wilson_interval_matches_known_values() {

@@ -8,7 +8,8 @@
 //! The project's own `ftc_interfaces` files are always checked. The standard
 //! types are checked against the `.msg` files the ROS 2 wheels install
 //! (`<venv>/share/<package>/msg`), found through `FTC_ROS_SHARE` or the
-//! workspace's `.venv`; without them that part is skipped with a note.
+//! workspace's `.venv`; without them that part is skipped with a note, and
+//! under `CI=true` that is a failure.
 
 use std::{
     collections::BTreeMap,
@@ -67,6 +68,13 @@ fn parse_service(text: &str) -> (Definition, Definition) {
     )
 }
 
+/// Whether this is a CI run (`CI` set to `true` or `1`), where every build
+/// product and the venv are expected (tests/build_products.py says the same
+/// for the Python tests).
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v.eq_ignore_ascii_case("true") || v == "1")
+}
+
 /// Where the interface files are found.
 struct Files {
     own: PathBuf,
@@ -76,13 +84,18 @@ struct Files {
 impl Files {
     fn locate() -> Self {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let standard = std::env::var_os("FTC_ROS_SHARE")
+        let installed = std::env::var_os("FTC_ROS_SHARE")
             .map(PathBuf::from)
             .or_else(|| Some(root.join("../.venv/share")))
-            .filter(|p| p.join("std_msgs/msg/Header.msg").is_file())
-            // Without a venv: the copies compiled into the crate (which the
-            // next test compares with the installed files when there are some).
-            .or_else(|| Some(root.join("definitions")));
+            .filter(|p| p.join("std_msgs/msg/Header.msg").is_file());
+        assert!(
+            installed.is_some() || !in_ci(),
+            "no ROS 2 share dir (FTC_ROS_SHARE or .venv/share) under CI=true: \
+             run scripts/setup-python.sh before the Rust tests"
+        );
+        // Without a venv: the copies compiled into the crate (which the
+        // next test compares with the installed files when there are some).
+        let standard = installed.or_else(|| Some(root.join("definitions")));
         Files {
             own: root.join("ftc_interfaces"),
             standard,
@@ -404,6 +417,13 @@ fn compiled_in_definitions_are_the_installed_files() {
         .or_else(|| Some(root.join("../.venv/share")))
         .filter(|p| p.join("std_msgs/msg/Header.msg").is_file())
     else {
+        // Under CI the venv exists (scripts/test.sh makes it before the Rust
+        // tests): a missing share dir there is a broken setup, not a skip.
+        assert!(
+            !in_ci(),
+            "no ROS 2 share dir (FTC_ROS_SHARE or .venv/share) under CI=true: \
+             run scripts/setup-python.sh before the Rust tests"
+        );
         eprintln!("note: no ROS 2 share dir; compiled-in definitions not compared");
         return;
     };

@@ -11,14 +11,12 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-import pytest
+import build_products
 from ros_harness import REPO
 
 # The training binding (``training/build.sh <venv>``), for the task version;
-# without it the importing test module is skipped.
-ftc_env = pytest.importorskip(
-    "ftc_env", reason="ftc_env not built: run training/build.sh"
-)
+# without it the importing test module is skipped (a failure under CI).
+ftc_env = build_products.require_module("ftc_env", "the training binding ftc_env", "training/build.sh <venv>")
 
 SHIPPED = REPO / "policies" / "default.onnx"
 FIXTURES = REPO / "policy" / "tests" / "fixtures"

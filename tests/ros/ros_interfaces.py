@@ -2,7 +2,8 @@
 
 ``from ros_interfaces import EpisodeStatus`` skips the importing test module when the
 interface package is not built into the venv (``scripts/build-interfaces.sh <venv>``), with
-the command that builds it as the reason. A module that runs some tests without the types
+the command that builds it as the reason; under ``CI=true`` it fails it instead
+(``tests/build_products.py``). A module that runs some tests without the types
 (test_talker_service.py) imports ``ftc_interfaces`` itself and marks those that need it.
 
 Not imported by ``ros_harness.py`` (so not by ``conftest.py``): the skip must stop only the
@@ -11,15 +12,13 @@ modules that use the types.
 
 from __future__ import annotations
 
-import pytest
-
-SKIP_REASON = "ftc_interfaces not built: run scripts/build-interfaces.sh"
+import build_products
 
 try:
     from ftc_interfaces.msg import ActivePolicy, EpisodeStatus, TrainingProgress
     from ftc_interfaces.srv import InjectFault, LoadScenario, ResetEpisode, SwapPolicy
 except ImportError:  # interface package not built into this venv
-    pytest.skip(SKIP_REASON, allow_module_level=True)
+    build_products.missing("ftc_interfaces", "scripts/build-interfaces.sh <venv>")
 
 __all__ = [
     "ActivePolicy",

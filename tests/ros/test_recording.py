@@ -11,12 +11,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import build_products
 import pytest
 import ros_interfaces  # noqa: F401 - skips this module without ftc_interfaces
 from ros_graph import EPISODE_TIMEOUT_S, IK, JOINTS, EpisodeStatuses, start_graph
 from ros_harness import Probe, RustNodeLauncher, Target, ros_args
 
-rosbags_highlevel = pytest.importorskip("rosbags.highlevel")
+rosbags_highlevel = build_products.require_module(
+    "rosbags.highlevel", "rosbags (requirements.txt)", "scripts/setup-python.sh"
+)
 
 RECORDER = Target("ftc-record", "ftc_recorder")
 

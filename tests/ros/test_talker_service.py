@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import time
 
+import build_products
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.srv import ListParameters
@@ -30,6 +31,8 @@ try:
     from ftc_interfaces.srv import InjectFault
 except ImportError:  # interface package not built into this venv
     EpisodeStatus = InjectFault = None
+    if build_products.in_ci():
+        build_products.missing("ftc_interfaces", "scripts/build-interfaces.sh <venv>")
 
 needs_interfaces = pytest.mark.skipif(
     InjectFault is None,
