@@ -1,5 +1,5 @@
 # The drawer task, declared as data. Values follow the authors' Isaac Lab
-# `franka_cabinet` environment (FACTS.md §2) unless a comment says otherwise.
+# `franka_cabinet` environment (docs/facts.md §2) unless a comment says otherwise.
 # Units: metres, radians, seconds, kilograms, newtons.
 
 scene:

@@ -4,7 +4,7 @@
 # that stage ran. Only for training: a policy exported on it carries this
 # file's task version, which the nodes and `ftc eval` refuse.
 # The drawer task, declared as data. Values follow the authors' Isaac Lab
-# `franka_cabinet` environment (FACTS.md §2) unless a comment says otherwise.
+# `franka_cabinet` environment (docs/facts.md §2) unless a comment says otherwise.
 # Units: metres, radians, seconds, kilograms, newtons.
 
 scene:

@@ -5,7 +5,7 @@
 #
 # Usage: scripts/build-interfaces.sh <venv> [--force]
 #
-# What it does (FACTS.md §7):
+# What it does (docs/facts.md §7):
 #   1. pip-installs the build tools the wheels do not declare (rosidl generators,
 #      ament_cmake and friends, catkin_pkg, cmake, ninja), unless already there;
 #   2. configures msgs/ftc_interfaces with CMake, with AMENT_PREFIX_PATH and
@@ -46,7 +46,7 @@ PY="$VENV/bin/python"
 [[ -x $PY ]] || { echo "error: '$PY' is not an executable Python: is '$VENV' a venv?" >&2; exit 1; }
 [[ -f $PKG_SRC/package.xml ]] || { echo "error: no interface package at $PKG_SRC" >&2; exit 1; }
 
-# Run everything with this venv's environment (FACTS §7: never launch one
+# Run everything with this venv's environment (docs/facts.md §7: never launch one
 # venv's Python from another's; the wheels' bootstrapper marks the environment).
 export VIRTUAL_ENV="$VENV"
 export PATH="$VENV/bin:$PATH"

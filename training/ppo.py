@@ -5,7 +5,7 @@ binding (training/ftc_py): no task logic lives here. The actor sees the 23
 observations only (the fault is hidden); the critic also gets the 8 privileged
 fault features. Episodes that end by success or by time-out are bootstrapped
 with the value of their last observation (a success is not a true terminal:
-see FACTS §8, the agent otherwise learns to hover and farm the open reward);
+see docs/facts.md §8, the agent otherwise learns to hover and farm the open reward);
 only a physics failure is a true terminal.
 
     python training/ppo.py --exp-name paper --faults paper --reward paper --max-minutes 15

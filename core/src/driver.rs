@@ -182,7 +182,7 @@ impl JointDriver for SimulatedDriver {
 }
 
 /// A test fixture: panda_joint3's healthy driver with the shipped limits and
-/// gains (FACTS §2–3), shared by this module's and the fault wrappers' tests.
+/// gains (docs/facts.md §2–3), shared by this module's and the fault wrappers' tests.
 #[cfg(test)]
 pub(crate) mod fixture {
     use super::*;

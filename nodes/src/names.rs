@@ -1,6 +1,6 @@
 //! Topic and service names of the ftc system, in one place.
 //!
-//! Standard names follow ros2_control's conventions (FACTS §6); the
+//! Standard names follow ros2_control's conventions (docs/facts.md §6); the
 //! simulator's own endpoints live under its node name.
 
 /// `sensor_msgs/JointState`, measured state of the 9 Panda joints.

@@ -1,5 +1,5 @@
 //! Batch-1 inference latency of a policy network with tract: the paper's
-//! actor, a 23→512→256→9 ReLU MLP with tanh output (FACTS §2), random
+//! actor, a 23→512→256→9 ReLU MLP with tanh output (docs/facts.md §2), random
 //! weights from a fixed seed, exported like the trainer's (torch.onnx,
 //! TorchScript exporter, opset 17, symbolic batch).
 //!

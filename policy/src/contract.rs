@@ -2,7 +2,7 @@
 //! trained on (ONNX `metadata_props`, written by `training/ppo.py`'s
 //! `policy_contract`), and its check against the task in use.
 //!
-//! Deployment stacks fail most often on exactly these (FACTS §6): joint
+//! Deployment stacks fail most often on exactly these (docs/facts.md §6): joint
 //! order, action scale, control period, observation scaling. Each mismatch is
 //! its own [`PolicyError`] variant carrying both values.
 

@@ -7,7 +7,7 @@
 //! not float32 `[batch or 1, 23]` or whose one output is not float32
 //! `[batch or 1, 9]` (checked on the declared shapes *and* on what tract
 //! infers once the input is pinned: a model with a symbolic batch and the
-//! wrong width would otherwise load and fail only when run, FACTS §7); a
+//! wrong width would otherwise load and fail only when run, docs/facts.md §7); a
 //! graph with a NaN or infinite weight (initializer or `Constant`, float32 or
 //! float64: tract's Tanh turns NaN into a finite value, so the probes alone
 //! miss it); and a graph whose action on fixed probe observations is
@@ -15,7 +15,7 @@
 //!
 //! `act` refuses non-finite observations itself: tract's `Clip` turns NaN
 //! into the lower bound, so a NaN would otherwise come back as a plausible
-//! action (FACTS §7).
+//! action (docs/facts.md §7).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -269,7 +269,7 @@ impl OnnxPolicy {
         };
 
         // With value_info ignored, exports of torch's dynamo exporter pin
-        // cleanly too (FACTS §7); the graph's inputs and outputs still count.
+        // cleanly too (docs/facts.md §7); the graph's inputs and outputs still count.
         let onnx = tract_onnx::onnx().with_ignore_value_info(true);
         let proto = onnx
             .proto_model_for_read(&mut bytes.as_slice())

@@ -75,7 +75,7 @@ fn no_metadata() {
 }
 
 /// A symbolic batch with the wrong width would load and fail only when run
-/// (FACTS §7): it must be refused at load, on the declared shape.
+/// (docs/facts.md §7): it must be refused at load, on the declared shape.
 #[test]
 fn input_width_24() {
     let e = refused("wrong_input_24.onnx");

@@ -1,5 +1,5 @@
 //! Helpers shared by the kinematics tests: the Panda, seeded randomness,
-//! and the Craig modified-DH reference of FACTS §3.
+//! and the Craig modified-DH reference of docs/facts.md §3.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;

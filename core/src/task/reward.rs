@@ -1,10 +1,10 @@
 //! The reward, term by term (the paper's section "Reward Function" with the
 //! authors' weights), plus the terms of the `grasp` variant.
 //!
-//! `paper`: `dist_w·dist + rot_w·rot + open_w·open + bonus` (FACTS §2).
+//! `paper`: `dist_w·dist + rot_w·rot + open_w·open + bonus` (docs/facts.md §2).
 //!
 //! `grasp`: opening the drawer pays only while both fingers hold the handle
-//! bar, so hooking the bar and yanking earns nothing (FACTS §8.4):
+//! bar, so hooking the bar and yanking earns nothing (docs/facts.md §8.4):
 //!
 //! ```text
 //! dist_w·dist + rot_w·rot                                  reach, as the paper
