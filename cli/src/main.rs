@@ -181,19 +181,8 @@ fn task(path: &Option<PathBuf>) -> Result<Arc<TaskConfig>> {
     }))
 }
 
-/// Whether a `--scenario` names a scenario file (else a shipped scenario).
-fn is_scenario_file(name: &str) -> bool {
-    name.ends_with(".yaml") || name.contains('/')
-}
-
 fn scenario(cfg: &TaskConfig, name: &str) -> Result<Scenario> {
-    let names = cfg.joint_names();
-    let s = if is_scenario_file(name) {
-        Scenario::load(name, &names)?
-    } else {
-        Scenario::load_named(name, &names)?
-    };
-    Ok(s)
+    Ok(Scenario::resolve(name, &cfg.joint_names())?)
 }
 
 /// A controller by name: an IK mode, or a trained policy file (`*.onnx`).
@@ -599,8 +588,8 @@ fn node_bin_dir(arg: Option<PathBuf>) -> Result<PathBuf> {
 /// (so a typo fails before anything starts), a file as an absolute path.
 fn scenario_for_nodes(cfg: &TaskConfig, name: &str) -> Result<String> {
     scenario(cfg, name)?;
-    if is_scenario_file(name) {
-        let path = Path::new(name)
+    if Scenario::is_file_spec(name) {
+        let path = Path::new(name.trim())
             .canonicalize()
             .with_context(|| format!("scenario file {name}"))?;
         return Ok(path.display().to_string());

@@ -304,6 +304,15 @@ pub fn fault_status(joint: &str, fault: &JointFault, active: bool) -> FaultStatu
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_interface_names_the_faults_as_core_does() {
+        // One vocabulary: the InjectFault constants (checked against the
+        // .srv file by msgs/tests) are core's fault model and schedule names.
+        assert_eq!(&Req::MODELS[..], FaultModel::NAMES);
+        assert_eq!(&Req::SCHEDULES[..], FaultSchedule::NAMES);
+        assert_eq!(Req::DEFAULT_SWITCH_STEP, DEFAULT_SWITCH_STEP);
+    }
+
     const JOINTS: [&str; 3] = ["panda_joint1", "panda_joint2", "panda_joint3"];
 
     fn req(joint: &str, model: &str, value: f64, schedule: &str) -> Req {

@@ -25,7 +25,8 @@ use std::{
 };
 
 use ftc_msgs::ftc_interfaces::{
-    EpisodeStatus, FaultStatus, ResetEpisode, ResetEpisodeRequest, ResetEpisodeResponse,
+    EpisodeStatus, FaultStatus, InjectFaultRequest, ResetEpisode, ResetEpisodeRequest,
+    ResetEpisodeResponse,
 };
 use ros2_client::NodeOptions;
 
@@ -719,7 +720,10 @@ pub fn describe_faults(out: &mut String, faults: &[FaultStatus]) {
             out.push_str(", ");
         }
         let _ = write!(out, "{} {}", f.joint, f.model);
-        if f.model == "stuck_at" || f.model == "weak" {
+        // The models with a value (a stuck angle, an effort scale).
+        if f.model == InjectFaultRequest::MODEL_STUCK_AT
+            || f.model == InjectFaultRequest::MODEL_WEAK
+        {
             let _ = write!(out, " {:.2}", f.value);
         }
         out.push_str(if f.active { " (active)" } else { " (inactive)" });

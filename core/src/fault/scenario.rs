@@ -181,6 +181,25 @@ impl Scenario {
         )
     }
 
+    /// Whether a scenario spec names a file (it has a path separator or ends
+    /// in `.yaml` / `.yml`) rather than a shipped scenario. The one rule every
+    /// layer (CLI, nodes, launcher) uses; surrounding blanks are ignored.
+    pub fn is_file_spec(spec: &str) -> bool {
+        let spec = spec.trim();
+        spec.contains(['/', '\\']) || spec.ends_with(".yaml") || spec.ends_with(".yml")
+    }
+
+    /// A scenario by spec: a file ([`Scenario::is_file_spec`], loaded with
+    /// [`Scenario::load`]) or a shipped scenario's name ([`Scenario::load_named`]).
+    pub fn resolve(spec: &str, joint_names: &[&str]) -> Result<Self> {
+        let spec = spec.trim();
+        if Self::is_file_spec(spec) {
+            Self::load(spec, joint_names)
+        } else {
+            Self::load_named(spec, joint_names)
+        }
+    }
+
     /// The fault of joint `joint`, if the scenario has one.
     pub fn fault_for(&self, joint: &str) -> Option<JointFault> {
         self.faults
@@ -301,6 +320,22 @@ fn strip_comment(line: &str) -> &str {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_scenario_spec_is_a_file_or_a_name_by_one_rule() {
+        for file in ["a.yaml", "b.yml", "dir/permanent", " x.yaml "] {
+            assert!(Scenario::is_file_spec(file), "{file}");
+        }
+        for name in ["permanent", " no_fault ", "works_first_half"] {
+            assert!(!Scenario::is_file_spec(name), "{name}");
+        }
+        let by_name = Scenario::resolve(" permanent ", &PANDA).unwrap();
+        let path = crate::assets::asset("scenarios/permanent.yaml");
+        let by_path = Scenario::resolve(path.to_str().unwrap(), &PANDA).unwrap();
+        assert_eq!(by_name, by_path);
+        assert!(Scenario::resolve("no_such.yml", &PANDA).is_err());
+    }
+
     use super::*;
 
     const PANDA: [&str; 9] = [

@@ -91,17 +91,11 @@ pub struct SimSettings {
     pub control_rate_hz: f64,
 }
 
-/// A scenario by name (`assets/scenarios/<name>.yaml`) or by path (anything
-/// with a `/` or ending in `.yaml` / `.yml`), validated against the joints.
-/// Errors name the file, and the line for a bad entry.
+/// A scenario by name (`assets/scenarios/<name>.yaml`) or by path
+/// ([`Scenario::resolve`]), validated against the joints. Errors name the
+/// file, and the line for a bad entry.
 pub fn load_scenario(spec: &str, joint_names: &[&str]) -> Result<Scenario, CoreError> {
-    let spec = spec.trim();
-    let is_path = spec.contains('/') || spec.ends_with(".yaml") || spec.ends_with(".yml");
-    if is_path {
-        Scenario::load(spec, joint_names)
-    } else {
-        Scenario::load_named(spec, joint_names)
-    }
+    Scenario::resolve(spec, joint_names)
 }
 
 /// What a command did, for the binary's log and for tests.
