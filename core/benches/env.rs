@@ -60,42 +60,23 @@ fn task() -> Arc<TaskConfig> {
     Arc::new(TaskConfig::shipped().expect("assets/task.yaml"))
 }
 
-/// CPU clocks (Linux `clock_gettime`); elsewhere they read as the wall clock.
+/// CPU clocks (`clock_gettime` through rustix).
 mod cpu {
-    #[cfg(target_os = "linux")]
-    fn clock(id: i32) -> f64 {
-        #[repr(C)]
-        struct Timespec {
-            sec: i64,
-            nsec: i64,
-        }
-        extern "C" {
-            fn clock_gettime(id: i32, ts: *mut Timespec) -> i32;
-        }
-        let mut ts = Timespec { sec: 0, nsec: 0 };
-        // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
-        let rc = unsafe { clock_gettime(id, &mut ts) };
-        assert_eq!(rc, 0, "clock_gettime({id})");
-        ts.sec as f64 + 1e-9 * ts.nsec as f64
-    }
+    use rustix::time::{clock_gettime, ClockId};
 
-    #[cfg(not(target_os = "linux"))]
-    fn clock(_id: i32) -> f64 {
-        use std::sync::OnceLock;
-        static T0: OnceLock<std::time::Instant> = OnceLock::new();
-        T0.get_or_init(std::time::Instant::now)
-            .elapsed()
-            .as_secs_f64()
+    fn seconds(id: ClockId) -> f64 {
+        let ts = clock_gettime(id);
+        ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
     }
 
     /// CPU time of the calling thread, s.
     pub fn thread() -> f64 {
-        clock(3) // CLOCK_THREAD_CPUTIME_ID
+        seconds(ClockId::ThreadCPUTime)
     }
 
     /// CPU time of the whole process (all threads), s.
     pub fn process() -> f64 {
-        clock(2) // CLOCK_PROCESS_CPUTIME_ID
+        seconds(ClockId::ProcessCPUTime)
     }
 }
 

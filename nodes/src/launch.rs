@@ -1187,35 +1187,14 @@ fn reset_episode(
 /// pulling in a crate for them.
 #[cfg(unix)]
 mod sys {
-    use std::{
-        fs::File,
-        os::{fd::AsRawFd as _, raw::c_int, unix::process::CommandExt as _},
-        path::Path,
-        process::Command,
-    };
+    use std::{fs::File, os::unix::process::CommandExt as _, path::Path, process::Command};
 
-    const SIGINT: c_int = 2;
-    #[cfg(target_os = "linux")]
-    const SIGTERM: c_int = 15;
-    const LOCK_EX: c_int = 2;
-    const LOCK_NB: c_int = 4;
-    #[cfg(target_os = "linux")]
-    const PR_SET_PDEATHSIG: c_int = 1;
+    use rustix::process::{kill_process, Pid, Signal};
 
-    extern "C" {
-        fn kill(pid: c_int, sig: c_int) -> c_int;
-        fn flock(fd: c_int, operation: c_int) -> c_int;
-        #[cfg(target_os = "linux")]
-        fn prctl(option: c_int, ...) -> c_int;
-    }
-
-    /// Sends SIGINT to `pid`.
+    /// Sends SIGINT to `pid` (a stale or invalid pid is ignored).
     pub fn interrupt(pid: u32) {
-        if let Ok(pid) = c_int::try_from(pid) {
-            // SAFETY: kill(2) has no memory effects; a stale pid is refused.
-            unsafe {
-                kill(pid, SIGINT);
-            }
+        if let Some(pid) = i32::try_from(pid).ok().and_then(Pid::from_raw) {
+            let _ = kill_process(pid, Signal::INT);
         }
     }
 
@@ -1229,9 +1208,8 @@ mod sys {
             .write(true)
             .open(path)
             .ok()?;
-        // SAFETY: flock(2) on a descriptor we own.
-        let rc = unsafe { flock(file.as_raw_fd(), LOCK_EX | LOCK_NB) };
-        (rc == 0).then_some(file)
+        rustix::fs::flock(&file, rustix::fs::FlockOperation::NonBlockingLockExclusive).ok()?;
+        Some(file)
     }
 
     /// Starts the child in a process group of its own (a terminal's Ctrl-C
@@ -1240,10 +1218,11 @@ mod sys {
     pub fn own_group_and_parent_death_signal(cmd: &mut Command) {
         cmd.process_group(0);
         #[cfg(target_os = "linux")]
-        // SAFETY: prctl(2) is async-signal-safe, as pre_exec requires.
+        // SAFETY: the closure makes one prctl(2) system call, which is
+        // async-signal-safe, as pre_exec requires.
         unsafe {
             cmd.pre_exec(|| {
-                prctl(PR_SET_PDEATHSIG, SIGTERM as std::os::raw::c_ulong);
+                rustix::process::set_parent_process_death_signal(Some(Signal::TERM))?;
                 Ok(())
             });
         }

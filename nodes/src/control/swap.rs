@@ -133,18 +133,10 @@ pub const LOADER_NICE: i32 = 10;
 fn lower_priority() {
     #[cfg(target_os = "linux")]
     {
-        extern "C" {
-            fn gettid() -> i32;
-            fn setpriority(which: i32, who: u32, prio: i32) -> i32;
-        }
-        const PRIO_PROCESS: i32 = 0;
-        // SAFETY: plain syscalls on the calling thread's own id.
-        let rc = unsafe { setpriority(PRIO_PROCESS, gettid() as u32, LOADER_NICE) };
-        if rc != 0 {
-            log::debug!(
-                "policy loader keeps its priority: {}",
-                std::io::Error::last_os_error()
-            );
+        // On Linux, setpriority(PRIO_PROCESS, tid) sets one thread's nice value.
+        let tid = rustix::thread::gettid();
+        if let Err(e) = rustix::process::setpriority_process(Some(tid), LOADER_NICE) {
+            log::debug!("policy loader keeps its priority: {e}");
         }
     }
 }
