@@ -82,11 +82,9 @@ fn a_missing_task_file_is_refused_with_its_path() {
     );
 }
 
-#[test]
-fn eval_writes_its_table_as_json_csv_and_markdown() {
-    let dir = scratch("eval");
-    let (json, csv, md) = (dir.join("e.json"), dir.join("e.csv"), dir.join("e.md"));
-    let out = ftc(&[
+/// `ftc eval` of closed-loop IK on two scenarios, 3 episodes from seed 5, plus `outputs`.
+fn eval(outputs: &[&str]) -> Output {
+    let mut args = vec![
         "eval",
         "--controller",
         "ik-closed-loop",
@@ -96,6 +94,16 @@ fn eval_writes_its_table_as_json_csv_and_markdown() {
         "3",
         "--seed",
         "5",
+    ];
+    args.extend_from_slice(outputs);
+    ftc(&args)
+}
+
+#[test]
+fn eval_writes_its_table_as_json_csv_and_markdown() {
+    let dir = scratch("eval");
+    let (json, csv, md) = (dir.join("e.json"), dir.join("e.csv"), dir.join("e.md"));
+    let out = eval(&[
         "--json",
         json.to_str().unwrap(),
         "--csv",
@@ -125,19 +133,7 @@ fn eval_writes_its_table_as_json_csv_and_markdown() {
     assert!(md.contains("no_fault") && md.contains("permanent"), "{md}");
     // The same evaluation again gives the same figures (seeded).
     let again = dir.join("again.json");
-    let out = ftc(&[
-        "eval",
-        "--controller",
-        "ik-closed-loop",
-        "--scenarios",
-        "no_fault,permanent",
-        "--episodes",
-        "3",
-        "--seed",
-        "5",
-        "--json",
-        again.to_str().unwrap(),
-    ]);
+    let out = eval(&["--json", again.to_str().unwrap()]);
     assert!(out.status.success());
     let w: serde_json::Value = serde_json::from_slice(&std::fs::read(&again).unwrap()).unwrap();
     assert_eq!(v["scenarios"], w["scenarios"]);
