@@ -27,6 +27,6 @@ phase cargo test --workspace --release
 # finds everything built.
 phase cargo build --workspace --release --bins --examples
 phase training/build.sh .venv
-phase .venv/bin/ruff check training tests scripts
-phase .venv/bin/python -m pytest -q --durations=15 training tests
+phase .venv/bin/ruff check training tests scripts scaleout
+phase .venv/bin/python -m pytest -q --durations=15 training tests scaleout/tests
 echo "== [$((SECONDS - t0)) s] all passed" >&2

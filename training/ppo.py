@@ -1,12 +1,14 @@
 """PPO for the ftc drawer task, in one file (CleanRL's layout).
 
-The environment is ftc-core's batched drawer task through the `ftc_env`
-binding (training/ftc_py): no task logic lives here. The actor sees the 23
-observations only (the fault is hidden); the critic also gets the 8 privileged
-fault features. Episodes that end by success or by time-out are bootstrapped
-with the value of their last observation (a success is not a true terminal:
-see docs/facts.md §8, the agent otherwise learns to hover and farm the open reward);
-only a physics failure is a true terminal.
+The environment is ftc-core's batched drawer task as the registered gymnasium
+vector env `ftc_gym.PandaDrawerVectorEnv` (training/ftc_py, the same class
+third-party trainers use), in gymnasium's SAME_STEP autoreset mode: no task
+logic lives here. The actor sees the 23 observations only (the fault is
+hidden); the critic also gets the 8 privileged fault features (`env.state()`).
+The env's episode rule: success and the time limit are `truncated`, and are
+bootstrapped with the value of their final observation (a success is not a
+true terminal: see docs/facts.md §8, the agent otherwise learns to hover and
+farm the open reward); only a reflex or a physics failure is `terminated`.
 
     python training/ppo.py --exp-name paper --faults paper --reward paper --max-minutes 15
     python training/ppo.py --smoke                     # CI: a few iterations, < 1 min
@@ -125,6 +127,12 @@ class Args:
     """SwapPolicy service called with each new best ONNX file (skipped if absent)"""
     progress_bar: bool = True
     """tqdm progress bar (--no-progress-bar: one log line per 10 iterations instead)"""
+    ray: str = ""
+    """collect the rollouts on Ray actors of this cluster (e.g. auto, 127.0.0.1:6379); learn here"""
+    ray_actors: int = 1
+    """Ray rollout actors, each holding num_envs / ray_actors environments (one actor: the same run as without Ray)"""
+    ray_actor_cpus: float = 1.0
+    """CPUs each rollout actor reserves on the cluster"""
 
 
 def field_docs(cls) -> dict[str, str]:
@@ -475,11 +483,16 @@ class Logger:
         self.tb.close()
 
 
+# The ended episodes' statistics the summary reads (the env's info["final_info"] keys).
+EPISODE_FIELDS = ("success", "success_strict", "opened_by_grasp", "completion_time_s", "peak_ee_speed",
+                  "peak_joint_speed_ratio", "return", "steps", "drawer_travel_m")
+
+
 def episode_summary(eps: list[dict]) -> dict[str, float]:
     """Means over finished episodes (NaN when none finished)."""
     if not eps:
-        keys = ["count", "success_rate", "completion_time_s", "grasp_fraction", "peak_ee_speed",
-                "peak_joint_speed_ratio", "return", "length"]
+        keys = ["count", "success_rate", "success_strict_rate", "completion_time_s", "grasp_fraction",
+                "peak_ee_speed", "peak_joint_speed_ratio", "return", "length", "drawer_travel_m"]
         return {f"episode/{k}": (0 if k == "count" else float("nan")) for k in keys}
     cat = {k: np.concatenate([e[k] for e in eps]) for k in eps[0]}
     ok = cat["success"]
@@ -487,12 +500,14 @@ def episode_summary(eps: list[dict]) -> dict[str, float]:
     return {
         "episode/count": int(ok.size),
         "episode/success_rate": float(ok.mean()) if ok.size else nan,
+        "episode/success_strict_rate": float(cat["success_strict"].mean()) if ok.size else nan,
         "episode/completion_time_s": float(cat["completion_time_s"][ok].mean()) if ok.any() else nan,
         "episode/grasp_fraction": float(cat["opened_by_grasp"][ok].mean()) if ok.any() else nan,
         "episode/peak_ee_speed": float(cat["peak_ee_speed"].mean()) if ok.size else nan,
         "episode/peak_joint_speed_ratio": float(cat["peak_joint_speed_ratio"].mean()) if ok.size else nan,
         "episode/return": float(cat["return"].mean()) if ok.size else nan,
         "episode/length": float(cat["steps"].mean()) if ok.size else nan,
+        "episode/drawer_travel_m": float(cat["drawer_travel_m"].mean()) if ok.size else nan,
     }
 
 
@@ -529,8 +544,131 @@ def build_agent_from_checkpoint(ckpt: dict) -> Agent:
     return agent.eval()
 
 
+class Rollout:
+    """Environments and the rollout loop: `num_steps` steps of every environment with the agent's
+    stochastic policy, the values and the bootstrap values of ended episodes. It runs in the trainer's
+    process, or inside a Ray actor (`--ray`), which gets the agent's weights each iteration.
+
+    Actions are sampled from torch's global generator: seeded with `--seed` before the agent is built (in
+    the trainer, and in an actor that builds its own copy), so one actor samples what the trainer would."""
+
+    def __init__(self, args: Args, num_envs: int, seed: int):
+        from ftc_gym import PandaDrawerVectorEnv
+        from gymnasium.vector import AutoresetMode
+
+        self.args = args
+        self.env = PandaDrawerVectorEnv(num_envs, seed=seed, faults=args.faults, reward=args.reward,
+                                        task=args.task or None, autoreset_mode=AutoresetMode.SAME_STEP)
+        self.info = self.env.task_info
+        self.seed = seed
+        self.obs = self.priv = None
+
+    def reset(self, iteration: int) -> None:
+        # Environment episodes restart on resume, from a seed that depends on the iteration.
+        self.obs, _ = self.env.reset(seed=self.seed + 7919 * iteration)
+        self.priv = self.env.state()
+
+    def collect(self, agent: Agent) -> dict:
+        """One rollout: arrays [T, n, ...] of this slice's environments (rewards unscaled), the value of
+        the state after the last step, the ended episodes' statistics and the time spent."""
+        T, n = self.args.num_steps, self.env.num_envs
+        obs_dim, priv_dim, act_dim = self.info["obs_dim"], self.info["privileged_dim"], self.info["action_dim"]
+        term_names = self.info["reward_terms"]
+        b = {
+            "obs": np.zeros((T, n, obs_dim), np.float32), "priv": np.zeros((T, n, priv_dim), np.float32),
+            "act": np.zeros((T, n, act_dim), np.float32), "logp": np.zeros((T, n), np.float32),
+            "rew": np.zeros((T, n), np.float64), "val": np.zeros((T, n), np.float32),
+            "next_val": np.zeros((T, n), np.float32), "done": np.zeros((T, n), np.float32),
+            "term": np.zeros((T, n), np.float32), "terms": np.zeros((T, n, len(term_names)), np.float64),
+        }
+        eps: list[dict] = []
+        t_sim = t_inf = 0.0
+        obs, priv, env = self.obs, self.priv, self.env
+        for t in range(T):
+            t0 = time.perf_counter()
+            with torch.no_grad():
+                o, p = torch.from_numpy(obs), torch.from_numpy(priv)
+                dist = agent.dist(o)
+                action = dist.sample()
+                b["logp"][t] = dist.log_prob(action).sum(-1).numpy()
+                b["val"][t] = agent.value(o, p).numpy()
+            b["obs"][t], b["priv"][t], b["act"][t] = obs, priv, action.numpy()
+            t1 = time.perf_counter()
+            obs, rew, terminated, truncated, step_info = env.step(b["act"][t])
+            t2 = time.perf_counter()
+            done = terminated | truncated
+            terms = step_info["reward_terms"]
+            b["done"][t], b["term"][t], b["rew"][t] = done, terminated, rew
+            b["terms"][t] = np.stack([terms[k] for k in term_names], axis=1)
+            if done.any():
+                idx = np.nonzero(done)[0]
+                with torch.no_grad():  # bootstrap value of the episode's last state (its fault features: priv_t)
+                    final_obs = np.stack(step_info["final_obs"][idx])
+                    b["next_val"][t, idx] = agent.value(torch.from_numpy(final_obs),
+                                                        torch.from_numpy(b["priv"][t, idx])).numpy()
+                ended = step_info["final_info"]
+                eps.append({"t": t, "env": idx, **{k: ended[k][idx] for k in EPISODE_FIELDS}})
+            priv = env.state()
+            t_sim += t2 - t1
+            t_inf += (t1 - t0) + (time.perf_counter() - t2)
+        with torch.no_grad():
+            b["last_val"] = agent.value(torch.from_numpy(obs), torch.from_numpy(priv)).numpy()
+        self.obs, self.priv = obs, priv
+        b.update(eps=eps, t_sim=t_sim, t_inf=t_inf)
+        return b
+
+
+def ray_rollouts(args: Args, info: dict):
+    """`--ray`: `ray_actors` Ray actors, each a `Rollout` of num_envs / ray_actors environments and its own copy
+    of the agent; returns a function that runs one rollout on all of them with the given weights."""
+    import ray
+
+    if args.num_envs % args.ray_actors:
+        raise SystemExit(f"--num-envs {args.num_envs} must be a multiple of --ray-actors {args.ray_actors}")
+    if not ray.is_initialized():
+        ray.init(address=args.ray, log_to_driver=False)
+    if __name__ != "__main__":  # imported (tests): send this module's classes by value, workers need not import it
+        ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    per = args.num_envs // args.ray_actors
+
+    @ray.remote
+    class RolloutActor:
+        def __init__(self, args: Args, k: int):
+            torch.set_num_threads(args.rollout_threads)
+            torch.manual_seed(args.seed)  # the trainer's generator state before its agent was built
+            self.agent = Agent(info["obs_dim"], info["privileged_dim"], info["action_dim"], args)
+            # Actor k's environments: the trainer's seed for the first, others apart.
+            self.rollout = Rollout(args, per, args.seed + 1_000_003 * k)
+
+        def reset(self, iteration: int) -> None:
+            self.rollout.reset(iteration)
+
+        def collect(self, weights: dict) -> dict:
+            self.agent.load_state_dict(weights)
+            return self.rollout.collect(self.agent)
+
+    opts = {"num_cpus": args.ray_actor_cpus, "scheduling_strategy": "SPREAD"}
+    actors = [RolloutActor.options(**opts).remote(args, k) for k in range(args.ray_actors)]
+
+    def reset(iteration: int) -> None:
+        ray.get([a.reset.remote(iteration) for a in actors])
+
+    def collect(agent: Agent) -> dict:
+        weights = ray.put({k: v.detach().clone() for k, v in agent.state_dict().items()})
+        parts = ray.get([a.collect.remote(weights) for a in actors])
+        out = {k: np.concatenate([p[k] for p in parts], axis=1) for k in parts[0]
+               if k not in ("eps", "t_sim", "t_inf", "last_val")}
+        out["last_val"] = np.concatenate([p["last_val"] for p in parts])
+        out["eps"] = [{**e, "env": e["env"] + k * per} for k, p in enumerate(parts) for e in p["eps"]]
+        out["eps"].sort(key=lambda e: e["t"])
+        out["t_sim"] = max(p["t_sim"] for p in parts)
+        out["t_inf"] = max(p["t_inf"] for p in parts)
+        return out
+
+    return reset, collect
+
+
 def train(args: Args) -> dict:
-    import ftc_env
 
     torch.set_num_threads(args.torch_threads)
     torch.manual_seed(args.seed)
@@ -538,9 +676,13 @@ def train(args: Args) -> dict:
     run = Path(args.run_dir) / args.exp_name
     (run / "checkpoints").mkdir(parents=True, exist_ok=True)
 
-    env = ftc_env.VecEnv(args.num_envs, seed=args.seed, faults=args.faults, reward=args.reward,
-                         task=args.task or None)
-    info = env.info()
+    if args.ray:
+        from ftc_env import task_info
+
+        info = task_info(reward=args.reward, task=args.task or None)
+    else:
+        local = Rollout(args, args.num_envs, args.seed)
+        info = local.info
     obs_dim, act_dim, priv_dim = info["obs_dim"], info["action_dim"], info["privileged_dim"]
     term_names = info["reward_terms"]
     agent = Agent(obs_dim, priv_dim, act_dim, args)
@@ -564,21 +706,14 @@ def train(args: Args) -> dict:
     ros = RosBridge(args) if args.ros else None
     shuffle = torch.Generator().manual_seed(args.seed + 1_000_003 * state["iteration"])
 
-    # Environment episodes restart on resume, from a seed that depends on the iteration.
-    obs = env.reset(args.seed + 7919 * state["iteration"])
-    priv = env.privileged()
+    if args.ray:
+        reset_rollouts, collect = ray_rollouts(args, info)
+    else:
+        reset_rollouts, collect = local.reset, local.collect
+    reset_rollouts(state["iteration"])
     T, N = args.num_steps, args.num_envs
     batch = T * N
-    b_obs = np.zeros((T, N, obs_dim), np.float32)
-    b_priv = np.zeros((T, N, priv_dim), np.float32)
-    b_act = np.zeros((T, N, act_dim), np.float32)
-    b_logp = np.zeros((T, N), np.float32)
     b_rew = np.zeros((T, N), np.float32)
-    b_val = np.zeros((T, N), np.float32)
-    b_next_val = np.zeros((T, N), np.float32)
-    b_done = np.zeros((T, N), np.float32)
-    b_term = np.zeros((T, N), np.float32)
-    b_terms = np.zeros((T, N, len(term_names)), np.float64)
 
     iters_total = max(1, args.total_timesteps // batch)
     start_iter = state["iteration"]
@@ -595,40 +730,18 @@ def train(args: Args) -> dict:
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.update(now=True))
     for iteration in range(start_iter, iters_total):
-        t_sim = t_inf = 0.0
         t_it = time.perf_counter()
-        eps: list[dict] = []
-        # ---- rollout
+        # ---- rollout (here, or on the Ray actors)
         torch.set_num_threads(args.rollout_threads)
-        for t in range(T):
-            t0 = time.perf_counter()
-            with torch.no_grad():
-                o, p = torch.from_numpy(obs), torch.from_numpy(priv)
-                dist = agent.dist(o)
-                action = dist.sample()
-                b_logp[t] = dist.log_prob(action).sum(-1).numpy()
-                b_val[t] = agent.value(o, p).numpy()
-            b_obs[t], b_priv[t], b_act[t] = obs, priv, action.numpy()
-            t1 = time.perf_counter()
-            obs, rew, success, timeout, failed, final_obs, new_priv, terms = env.step(b_act[t])
-            t2 = time.perf_counter()
-            done = success | timeout | failed
-            b_done[t], b_term[t], b_terms[t] = done, failed, terms
-            b_rew[t] = ret_scaler(rew.astype(np.float64), done) if args.norm_returns else rew
-            if done.any():
-                idx = np.nonzero(done)[0]
-                with torch.no_grad():  # bootstrap value of the episode's last state (its fault features: priv_t)
-                    b_next_val[t, idx] = agent.value(torch.from_numpy(final_obs[idx]),
-                                                     torch.from_numpy(b_priv[t, idx])).numpy()
-                f = env.take_finished()
-                if f["env"].size:
-                    eps.append(f)
-            priv = new_priv
-            t_sim += t2 - t1
-            t_inf += (t1 - t0) + (time.perf_counter() - t2)
+        r = collect(agent)
+        b_obs, b_priv, b_act, b_logp = r["obs"], r["priv"], r["act"], r["logp"]
+        b_val, b_next_val, b_done, b_term, b_terms = r["val"], r["next_val"], r["done"], r["term"], r["terms"]
+        eps = [{k: v for k, v in e.items() if k != "t"} for e in r["eps"]]
+        t_sim, t_inf = r["t_sim"], r["t_inf"]
         t0 = time.perf_counter()
-        with torch.no_grad():
-            last_val = agent.value(torch.from_numpy(obs), torch.from_numpy(priv)).numpy()
+        for t in range(T):  # the running return's scale, step by step as the episodes ran
+            b_rew[t] = ret_scaler(r["rew"][t], b_done[t] > 0) if args.norm_returns else r["rew"][t]
+        last_val = r["last_val"]
         nv = np.concatenate([b_val[1:], last_val[None]], 0)
         next_values = np.where(b_done > 0, b_next_val, nv)
         adv, ret = compute_gae(b_rew, b_val, next_values, b_done, b_term, args.gamma, args.gae_lambda)
@@ -697,6 +810,9 @@ def train(args: Args) -> dict:
         row.update({f"reward/{k}": float(b_terms[..., j].mean()) for j, k in enumerate(term_names)})
         row.update(episode_summary(eps))
         row["window/success_rate"] = win["episode/success_rate"]
+        row["window/success_strict_rate"] = win["episode/success_strict_rate"]
+        row["window/return"] = win["episode/return"]
+        row["window/drawer_travel_m"] = win["episode/drawer_travel_m"]
         row["window/grasp_fraction"] = win["episode/grasp_fraction"]
         row["window/completion_time_s"] = win["episode/completion_time_s"]
         row.update({

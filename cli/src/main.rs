@@ -205,14 +205,19 @@ fn ik_mode(name: &str) -> Result<IkMode> {
 /// The policy at `path`, checked against the task `cfg` and its task file's
 /// version (the FNV-1a-64 of the file the trainer hashed).
 fn policy_controller(cfg: &Arc<TaskConfig>, path: &str) -> Result<ftc_policy::PolicyController> {
-    // TaskConfig does not record which file it was read from; until it does,
-    // the task file is taken from the same command line `cfg` came from.
-    let task_file = Cli::parse()
+    Ok(ftc_policy::controllers::policy_controller(
+        cfg,
+        &task_file(),
+        path,
+    )?)
+}
+
+/// The task file `cfg` came from. TaskConfig does not record which file it
+/// was read from; until it does, it is taken from the same command line.
+fn task_file() -> PathBuf {
+    Cli::parse()
         .task
-        .unwrap_or_else(|| ftc_core::assets::asset("task.yaml"));
-    let version = ftc_policy::task_version_of_file(&task_file)?;
-    let policy = ftc_policy::OnnxPolicy::load(path, cfg, &version)?;
-    Ok(ftc_policy::PolicyController::new(policy, Arc::clone(cfg))?)
+        .unwrap_or_else(|| ftc_core::assets::asset("task.yaml"))
 }
 
 fn episode(

@@ -2,21 +2,21 @@
 //! evaluation commands (the ROS-graph path lives in `ftc launch`).
 
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use ftc_core::config::TaskConfig;
-use ftc_core::controller::{Controller, IkBaseline, IkBaselineConfig};
+use ftc_core::controller::IkBaselineConfig;
 use ftc_core::eval;
-use ftc_core::fault::{scenario_set, Scenario};
+use ftc_core::fault::Scenario;
 use ftc_core::report::{self, ControllerSpec, ModelChoice};
+use ftc_policy::controllers;
 
-/// A controller for the evaluation: a policy file is loaded and checked
-/// once, and each worker gets a clone (shared optimised plan, its own run
-/// state); an IK mode is built per worker.
-pub fn controller_spec<'a>(cfg: &'a Arc<TaskConfig>, name: &str) -> Result<ControllerSpec<'a>> {
-    if name.ends_with(".onnx") {
+/// A controller for the evaluation (ftc-policy's `controller_spec`); a
+/// policy file's load is reported on stderr.
+pub fn controller_spec(cfg: &Arc<TaskConfig>, name: &str) -> Result<ControllerSpec<'static>> {
+    if controllers::is_policy_file(name) {
         let p = crate::policy_controller(cfg, name)?;
         let pol = p.policy();
         eprintln!(
@@ -26,75 +26,28 @@ pub fn controller_spec<'a>(cfg: &'a Arc<TaskConfig>, name: &str) -> Result<Contr
             pol.load_time().as_secs_f64() * 1e3,
             pol.contract().trained_with
         );
-        let shared = Mutex::new(p);
-        return Ok(ControllerSpec {
-            name: name.to_owned(),
-            oracle: false,
-            make: Box::new(move || {
-                let p = shared.lock().unwrap_or_else(|e| e.into_inner());
-                Ok(Box::new(p.clone()) as Box<dyn Controller>)
-            }),
-        });
+        return Ok(controllers::policy_spec(name, p));
     }
-    let mode = crate::ik_mode(name)?;
-    let ik = IkBaselineConfig::shipped()?;
-    Ok(ControllerSpec {
-        name: name.to_owned(),
-        oracle: mode.is_oracle(),
-        make: Box::new(move || {
-            Ok(
-                Box::new(IkBaseline::new(mode, ik.clone(), Arc::clone(cfg))?)
-                    as Box<dyn Controller>,
-            )
-        }),
-    })
+    Ok(controllers::controller_spec(
+        cfg,
+        &crate::task_file(),
+        name,
+    )?)
 }
 
-/// The scenarios of `ftc eval`: a set (`paper`: the paper's five; `all`: those
-/// and `fault_mid_motion`) or a list of names/files, with the
-/// faults moved to `fault_joint` (a joint, a list, or `all`: each scenario
-/// once per arm joint, `no_fault` once) and given `fault_model`.
+/// The scenarios of `ftc eval` (ftc-core's [`report::eval_scenarios`]).
 pub fn eval_scenarios(
     cfg: &TaskConfig,
     scenarios: &str,
     fault_joint: Option<&str>,
     fault_model: Option<&str>,
 ) -> Result<Vec<Scenario>> {
-    let base: Vec<Scenario> = if let Some(set) = scenario_set(scenarios) {
-        set.iter()
-            .map(|n| crate::scenario(cfg, n))
-            .collect::<Result<_>>()?
-    } else {
-        scenarios
-            .split(',')
-            .map(|n| crate::scenario(cfg, n.trim()))
-            .collect::<Result<_>>()?
-    };
-    let model = fault_model.map(ModelChoice::parse).transpose()?;
-    let names = cfg.joint_names();
-    let joints = match fault_joint {
-        Some(j) => Some(report::parse_joints(j, cfg)?),
-        None => None,
-    };
-    let mut out = Vec::new();
-    for s in &base {
-        match &joints {
-            Some(js) if !s.faults.is_empty() => {
-                for j in js {
-                    out.push(report::retarget(
-                        s,
-                        Some(j),
-                        model.as_ref().map(|m| &m.model),
-                    ));
-                }
-            }
-            _ => out.push(report::retarget(s, None, model.as_ref().map(|m| &m.model))),
-        }
-    }
-    for s in &out {
-        s.validate(&names)?;
-    }
-    Ok(out)
+    Ok(report::eval_scenarios(
+        cfg,
+        scenarios,
+        fault_joint,
+        fault_model,
+    )?)
 }
 
 /// Options of `ftc eval` (in-process, or over the graph with `--graph`).
@@ -154,17 +107,15 @@ pub fn eval_json(
     n: usize,
     rows: &impl serde::Serialize,
 ) -> Result<String> {
-    let mut doc = serde_json::Map::new();
-    doc.insert("controller".into(), a.controller.clone().into());
-    if let Some(via) = via {
-        doc.insert("via".into(), via.into());
-    }
-    doc.insert("seed".into(), a.seed.into());
-    doc.insert("episodes".into(), a.episodes.into());
-    doc.insert("wall_s".into(), secs.into());
-    doc.insert("episodes_per_s".into(), (n as f64 / secs).into());
-    doc.insert("scenarios".into(), serde_json::to_value(rows)?);
-    Ok(serde_json::to_string_pretty(&doc)?)
+    Ok(serde_json::to_string_pretty(&eval::EvalDocument {
+        controller: &a.controller,
+        via,
+        seed: a.seed,
+        episodes: a.episodes,
+        wall_s: secs,
+        episodes_per_s: n as f64 / secs,
+        scenarios: rows,
+    })?)
 }
 
 /// `ftc eval`: prints the table and writes it as JSON/CSV/Markdown.

@@ -35,16 +35,55 @@ pub struct BatchStep {
     pub failed: Vec<u8>,
     /// Observation before the auto-reset for the ended episodes (else a copy), N × 23.
     pub final_obs: Vec<f32>,
+    /// [`AutoReset::NextStep`]: the environment was reset in this step
+    /// instead of stepped (its action ignored), N.
+    pub reset: Vec<u8>,
+}
+
+/// When an ended episode restarts (gymnasium 1.x's `AutoresetMode`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AutoReset {
+    /// In the step that ended it: that step's observation is the new
+    /// episode's first, and the ended episode's last is in
+    /// [`BatchStep::final_obs`]. What the project's trainer uses: no step is
+    /// spent on a reset.
+    #[default]
+    SameStep,
+    /// In the next step: the ending step returns the ended episode's last
+    /// observation; the next step ignores that environment's action, resets
+    /// it and returns the new episode's first observation with reward 0 and
+    /// no end flag ([`BatchStep::reset`] marks it). What gymnasium's vector
+    /// wrappers (observation normalisation and the like) require.
+    NextStep,
+}
+
+impl BatchStep {
+    /// The project's episode rule, gymnasium's `terminated`: environment
+    /// `i`'s episode ended where the value after is truly zero, by a reflex
+    /// (the arm stopped) or a non-finite physics state.
+    pub fn terminated(&self, i: usize) -> bool {
+        self.failed[i] != 0
+    }
+
+    /// Gymnasium's `truncated`: the episode ended by success or by the time
+    /// limit. A success is not a true terminal: its value is bootstrapped, or
+    /// the agent learns to hover at the threshold and farm the opening reward.
+    pub fn truncated(&self, i: usize) -> bool {
+        self.success[i] != 0 || self.timeout[i] != 0
+    }
 }
 
 /// N environments with automatic resets. Environment `i`'s `k`-th episode is
 /// seeded with `derive_seed(derive_seed(seed, i), k)`, so results do not
-/// depend on the number of threads.
+/// depend on the number of threads or on the autoreset mode.
 pub struct BatchedEnv {
     envs: Vec<DrawerEnv>,
     episode: Vec<u64>,
     seed: u64,
     finished: Vec<(usize, EpisodeStats)>,
+    autoreset: AutoReset,
+    /// [`AutoReset::NextStep`]: environments whose episode ended in the last step.
+    pending_reset: Vec<bool>,
 }
 
 impl BatchedEnv {
@@ -63,6 +102,8 @@ impl BatchedEnv {
             episode: vec![0; n],
             seed,
             finished: Vec::new(),
+            autoreset: AutoReset::default(),
+            pending_reset: vec![false; n],
         };
         b.reset_all(seed);
         Ok(b)
@@ -87,7 +128,34 @@ impl BatchedEnv {
             .enumerate()
             .for_each(|(i, e)| e.reset(derive_seed(derive_seed(s, i as u64), 0)));
         self.episode.iter_mut().for_each(|k| *k = 0);
+        self.pending_reset.iter_mut().for_each(|p| *p = false);
         self.finished.clear();
+    }
+
+    /// The autoreset mode (default [`AutoReset::SameStep`]).
+    pub fn autoreset(&self) -> AutoReset {
+        self.autoreset
+    }
+
+    /// Sets the autoreset mode. Switching from [`AutoReset::NextStep`] with
+    /// episodes ended and not yet reset resets them now, as the next step would.
+    pub fn set_autoreset(&mut self, mode: AutoReset) {
+        if mode == AutoReset::SameStep {
+            for i in 0..self.len() {
+                if std::mem::take(&mut self.pending_reset[i]) {
+                    self.reset_next_episode(i);
+                }
+            }
+        }
+        self.autoreset = mode;
+    }
+
+    /// Environment `i`'s next episode: its episode counter advanced, reset
+    /// from the derived seed.
+    fn reset_next_episode(&mut self, i: usize) {
+        self.episode[i] += 1;
+        let s = derive_seed(derive_seed(self.seed, i as u64), self.episode[i]);
+        self.envs[i].reset(s);
     }
 
     /// Writes every environment's observation into `obs` (N × 23).
@@ -113,11 +181,22 @@ impl BatchedEnv {
     }
 
     /// Steps all environments with `actions` (N × 9), writing into `out`
-    /// (buffers resized to fit). Ended episodes reset at once; their
-    /// statistics are kept for [`BatchedEnv::take_finished`].
+    /// (buffers resized to fit). Ended episodes reset as [`AutoReset`] says;
+    /// their statistics are kept for [`BatchedEnv::take_finished`].
+    ///
+    /// A non-finite action is refused ([`CoreError::NonFinite`], index into
+    /// `actions`) and nothing steps: a trainer's NaN is a bug to report, not
+    /// a command to hold. (The ROS node, by contrast, holds and says so.)
     pub fn step(&mut self, actions: &[f32], out: &mut BatchStep) -> Result<()> {
         let n = self.len();
         check_len("actions", actions.len(), n * ACTION_DIM)?;
+        if let Some((index, &v)) = actions.iter().enumerate().find(|(_, a)| !a.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "actions".into(),
+                index,
+                value: f64::from(v),
+            });
+        }
         out.obs.resize(n * OBS_DIM, 0.0);
         out.final_obs.resize(n * OBS_DIM, 0.0);
         out.privileged.resize(n * PRIVILEGED_FEATURES, 0.0);
@@ -126,11 +205,14 @@ impl BatchedEnv {
         out.success.resize(n, 0);
         out.timeout.resize(n, 0);
         out.failed.resize(n, 0);
+        out.reset.resize(n, 0);
         let seed = self.seed;
+        let next_step = self.autoreset == AutoReset::NextStep;
         let ended: Vec<Ended> = self
             .envs
             .par_iter_mut()
             .zip(self.episode.par_iter_mut())
+            .zip(self.pending_reset.par_iter_mut())
             .zip(actions.par_chunks_exact(ACTION_DIM))
             .zip(out.obs.par_chunks_exact_mut(OBS_DIM))
             .zip(out.final_obs.par_chunks_exact_mut(OBS_DIM))
@@ -138,10 +220,22 @@ impl BatchedEnv {
             .zip(out.terms.par_chunks_exact_mut(REWARD_TERMS))
             .enumerate()
             .map(
-                |(i, ((((((env, episode), a), obs), final_obs), privileged), terms))| {
+                |(i, (((((((env, episode), pending), a), obs), final_obs), privileged), terms))| {
+                    let obs: &mut [f32; OBS_DIM] = obs.try_into().expect("chunk");
+                    if std::mem::take(pending) {
+                        *episode += 1;
+                        env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
+                        env.observe(obs);
+                        final_obs.copy_from_slice(obs);
+                        terms.fill(0.0);
+                        privileged.copy_from_slice(&env.privileged());
+                        return Ended {
+                            reset: true,
+                            ..Default::default()
+                        };
+                    }
                     let r = env.step_action(a.try_into().expect("chunk"));
                     write_terms(&r.reward, terms);
-                    let obs: &mut [f32; OBS_DIM] = obs.try_into().expect("chunk");
                     env.observe(obs);
                     final_obs.copy_from_slice(obs);
                     let mut ended = Ended {
@@ -155,9 +249,13 @@ impl BatchedEnv {
                             r.timeout && !r.success && r.reflex.is_none(),
                             r.failed || r.reflex.is_some(),
                         );
-                        *episode += 1;
-                        env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
-                        env.observe(obs);
+                        if next_step {
+                            *pending = true;
+                        } else {
+                            *episode += 1;
+                            env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
+                            env.observe(obs);
+                        }
                     }
                     privileged.copy_from_slice(&env.privileged());
                     ended
@@ -169,6 +267,7 @@ impl BatchedEnv {
             out.success[i] = u8::from(e.flags.0);
             out.timeout[i] = u8::from(e.flags.1);
             out.failed[i] = u8::from(e.flags.2);
+            out.reset[i] = u8::from(e.reset);
             if let Some(stats) = e.stats {
                 self.finished.push((i, stats));
             }
@@ -179,6 +278,13 @@ impl BatchedEnv {
     /// Statistics of the episodes that ended since the last call, with their environment index.
     pub fn take_finished(&mut self) -> Vec<(usize, EpisodeStats)> {
         std::mem::take(&mut self.finished)
+    }
+
+    /// Gives every environment fault `plan`; it applies from each one's next reset.
+    pub fn set_fault_plan(&mut self, plan: &FaultPlan) {
+        self.envs
+            .iter_mut()
+            .for_each(|e| e.set_fault_plan(plan.clone()));
     }
 
     /// Environment `i`.
@@ -195,6 +301,7 @@ impl BatchedEnv {
 /// One environment's outcome of a batched step.
 #[derive(Default)]
 struct Ended {
+    reset: bool,
     reward: f32,
     flags: (bool, bool, bool),
     stats: Option<EpisodeStats>,

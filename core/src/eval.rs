@@ -2,10 +2,11 @@
 //! episodes each, in parallel over the cores; the paper's table with 95 %
 //! Wilson intervals, as Markdown, CSV and JSON.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::TaskConfig;
 use crate::controller::{run_episode, Controller};
@@ -14,8 +15,9 @@ use crate::error::Result;
 use crate::fault::{derive_seed, FaultModel, Scenario};
 use crate::task::EpisodeStats;
 
-/// The outcome of one evaluated episode.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// The outcome of one evaluated episode (JSON both ways: a distributed
+/// evaluation's workers send them back to be summarised).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeOutcome {
     /// The episode's reset seed.
     pub seed: u64,
@@ -338,10 +340,30 @@ pub fn evaluate_counts(
     plan: &[(&Scenario, usize)],
     seed: u64,
 ) -> Result<Vec<ScenarioResult>> {
+    let ranges: Vec<(&Scenario, Range<usize>)> = plan.iter().map(|&(s, n)| (s, 0..n)).collect();
+    let outcomes = evaluate_episodes(cfg, make, oracle, &ranges, seed)?;
+    Ok(plan
+        .iter()
+        .zip(outcomes)
+        .map(|(&(sc, _), o)| summarise(sc, o))
+        .collect())
+}
+
+/// The outcomes of episodes `plan[k].1` of scenario `plan[k].0`, each
+/// episode `i` reset with `derive_seed(seed, i)`: a slice of [`evaluate`]'s
+/// job list, so that workers elsewhere (a Ray cluster) can each run a range
+/// and [`summarise`] makes the same rows from the joined outcomes.
+pub fn evaluate_episodes(
+    cfg: &Arc<TaskConfig>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    oracle: bool,
+    plan: &[(&Scenario, Range<usize>)],
+    seed: u64,
+) -> Result<Vec<Vec<EpisodeOutcome>>> {
     let jobs: Vec<(usize, usize)> = plan
         .iter()
         .enumerate()
-        .flat_map(|(k, &(_, n))| (0..n).map(move |i| (k, i)))
+        .flat_map(|(k, (_, r))| r.clone().map(move |i| (k, i)))
         .collect();
     let outcomes: Vec<EpisodeOutcome> = jobs
         .into_par_iter()
@@ -374,8 +396,30 @@ pub fn evaluate_counts(
     let mut outcomes = outcomes.into_iter();
     Ok(plan
         .iter()
-        .map(|&(sc, n)| summarise(sc, outcomes.by_ref().take(n).collect()))
+        .map(|(_, r)| outcomes.by_ref().take(r.len()).collect())
         .collect())
+}
+
+/// The document of `ftc eval --json` (and of the distributed evaluation):
+/// the settings, the speed of the run and the rows.
+#[derive(Debug, Serialize)]
+pub struct EvalDocument<'a, R: Serialize> {
+    /// The controller's name (an IK mode or a policy file).
+    pub controller: &'a str,
+    /// How the episodes ran where that is not in-process
+    /// (`ros2-graph-lockstep`, `ray`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub via: Option<&'a str>,
+    /// Base seed: episode `i` is reset with `derive_seed(seed, i)`.
+    pub seed: u64,
+    /// Episodes per scenario.
+    pub episodes: usize,
+    /// Wall time of the run, s.
+    pub wall_s: f64,
+    /// Episodes per second of wall time.
+    pub episodes_per_s: f64,
+    /// The rows.
+    pub scenarios: &'a R,
 }
 
 /// A short label of a scenario's fault models, e.g. `stuck_at 0`,
@@ -399,7 +443,8 @@ pub fn model_label(model: &FaultModel) -> String {
     }
 }
 
-fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResult {
+/// The table row of `scenario` from its episodes' outcomes, in episode order.
+pub fn summarise(scenario: &Scenario, outcomes: Vec<EpisodeOutcome>) -> ScenarioResult {
     let wins: Vec<&EpisodeOutcome> = outcomes.iter().filter(|o| o.success).collect();
     let k = wins.len();
     let times: Vec<f64> = wins.iter().filter_map(|o| o.completion_s).collect();

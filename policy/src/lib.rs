@@ -28,6 +28,7 @@
 
 mod contract;
 mod controller;
+pub mod controllers;
 mod error;
 mod onnx_policy;
 

@@ -16,10 +16,10 @@ def test_step_shapes_and_dtypes():
     assert obs.shape == (n, ftc_env.OBS_DIM) == (n, 23) and obs.dtype == np.float32
     assert env.privileged().shape == (n, 8)
     out = env.step(np.zeros((n, ftc_env.ACTION_DIM), np.float32))
-    obs, rew, term, trunc, failed, final_obs, priv, terms = out
+    obs, rew, term, trunc, success, final_obs, priv, terms, reset = out
     assert obs.shape == final_obs.shape == (n, 23)
     assert rew.shape == (n,) and rew.dtype == np.float32
-    for flag in (term, trunc, failed):
+    for flag in (term, trunc, success, reset):
         assert flag.shape == (n,) and flag.dtype == np.bool_
     assert priv.shape == (n, ftc_env.PRIVILEGED_DIM) and priv.dtype == np.float32
     assert terms.shape == (n, len(ftc_env.REWARD_TERMS)) and terms.dtype == np.float32
@@ -48,13 +48,14 @@ def test_episodes_end_and_report_statistics():
     steps = env.info()["episode_steps"]
     trunc_seen = np.zeros(2, bool)
     for _ in range(steps):
-        _, _, _, trunc, _, _, _, _ = env.step(np.zeros((2, 9), np.float32))
+        _, _, term, trunc, _, _, _, _, _ = env.step(np.zeros((2, 9), np.float32))
+        assert not term.any(), "holding still triggers no reflex"
         trunc_seen |= trunc
     assert trunc_seen.all(), "a zero policy never opens the drawer: both time out"
     f = env.take_finished()
-    for key in ("env", "success", "completion_time_s", "grasp_travel_fraction", "opened_by_grasp",
+    for key in ("env", "success", "success_strict", "reflex", "completion_time_s", "grasp_travel_fraction", "opened_by_grasp",
                 "peak_ee_speed", "peak_joint_speed_ratio", "return", "steps"):
-        assert f[key].shape == (2,), key
+        assert np.shape(f[key]) == (2,), key
     assert not f["success"].any() and np.isnan(f["completion_time_s"]).all()
     assert (f["steps"] == steps).all()
     assert env.take_finished()["env"].size == 0
@@ -105,15 +106,15 @@ def test_bad_arguments_are_refused():
         env.step(np.zeros((3, 9), np.float32))
     with pytest.raises(ValueError, match="contiguous"):
         env.step(np.zeros((2, 18), np.float32)[:, ::2])
-
-
-def test_gym_wrapper():
-    from ftc_gym import FtcVectorEnv
-
-    env = FtcVectorEnv(num_envs=3, seed=1)
-    obs, info = env.reset(seed=1)
-    assert obs.shape == (3, 23) and info["privileged"].shape == (3, 8)
-    obs, rew, term, trunc, info = env.step(env.action_space.sample())
-    assert env.observation_space.shape == (3, 23) and env.action_space.shape == (3, 9)
-    assert rew.shape == term.shape == trunc.shape == (3,)
-    assert info["final_obs"].shape == (3, 23)
+    nan = np.zeros((2, 9), np.float32)
+    nan[1, 4] = np.nan
+    before = env.observe()
+    with pytest.raises(ValueError, match=r"actions\[1, 4\] is NaN: actions must be finite"):
+        env.step(nan)
+    np.testing.assert_array_equal(env.observe(), before)
+    with pytest.raises(ValueError, match="autoreset"):
+        ftc_env.VecEnv(1, autoreset="later")
+    with pytest.raises(ValueError, match="randomisation"):
+        ftc_env.VecEnv(1, faults="paper", fault_joint="panda_joint5")
+    with pytest.raises(ValueError, match="panda_joint9"):
+        ftc_env.VecEnv(1, faults="permanent", fault_joint="panda_joint9")

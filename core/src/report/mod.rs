@@ -28,7 +28,7 @@ use crate::config::TaskConfig;
 use crate::controller::Controller;
 use crate::error::{CoreError, Result};
 use crate::eval::{evaluate_counts, ScenarioResult, PAPER_TABLE};
-use crate::fault::{FaultModel, Scenario, EVAL_SCENARIOS, PAPER_SCENARIOS};
+use crate::fault::{scenario_set, FaultModel, Scenario, EVAL_SCENARIOS, PAPER_SCENARIOS};
 
 /// The report's yardstick: the QP differential IK told which joint failed.
 pub const YARDSTICK: &str = "ik-qp-fault-aware-oracle";
@@ -137,6 +137,49 @@ pub fn retarget(scenario: &Scenario, joint: Option<&str>, model: Option<&FaultMo
         }
     }
     s
+}
+
+/// The scenarios of `ftc eval`: a set (`paper`: the paper's five; `all`: those
+/// and `fault_mid_motion`) or a list of names/files, with the
+/// faults moved to `fault_joint` (a joint, a list, or `all`: each scenario
+/// once per arm joint, `no_fault` once) and given `fault_model`.
+pub fn eval_scenarios(
+    cfg: &TaskConfig,
+    scenarios: &str,
+    fault_joint: Option<&str>,
+    fault_model: Option<&str>,
+) -> Result<Vec<Scenario>> {
+    let base: Vec<Scenario> = if let Some(set) = scenario_set(scenarios) {
+        set.iter()
+            .map(|n| Scenario::resolve(n, &cfg.joint_names()))
+            .collect::<Result<_>>()?
+    } else {
+        scenarios
+            .split(',')
+            .map(|n| Scenario::resolve(n.trim(), &cfg.joint_names()))
+            .collect::<Result<_>>()?
+    };
+    let model = fault_model.map(ModelChoice::parse).transpose()?;
+    let names = cfg.joint_names();
+    let joints = match fault_joint {
+        Some(j) => Some(parse_joints(j, cfg)?),
+        None => None,
+    };
+    let mut out = Vec::new();
+    for s in &base {
+        match &joints {
+            Some(js) if !s.faults.is_empty() => {
+                for j in js {
+                    out.push(retarget(s, Some(j), model.as_ref().map(|m| &m.model)));
+                }
+            }
+            _ => out.push(retarget(s, None, model.as_ref().map(|m| &m.model))),
+        }
+    }
+    for s in &out {
+        s.validate(&names)?;
+    }
+    Ok(out)
 }
 
 /// One cell of the matrix: a schedule, a joint and a fault model.

@@ -12,16 +12,23 @@
 //! out = env.step(np.zeros((128, 9), np.float32))      # a StepOut-like tuple
 //! stats = env.take_finished()                         # dict of numpy arrays
 //! ```
+//!
+//! The gymnasium classes over it are `training/ftc_gym`; the episode rule
+//! (what is `terminated`, what is `truncated`) is stated once, here in
+//! [`VecEnv::step`].
+
+mod evaluator;
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use ftc_core::batch::{BatchStep, BatchedEnv, REWARD_TERMS};
+use ftc_core::batch::{AutoReset, BatchStep, BatchedEnv, REWARD_TERMS};
 use ftc_core::config::{RewardVariant, TaskConfig};
 use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::fault::{
     FaultRandomization, Scenario, EVAL_SCENARIOS, PAPER_SCENARIOS, PRIVILEGED_FEATURES,
 };
+use ftc_core::report::{retarget, ModelChoice};
 use ftc_core::task::{ACTION_DIM, OBS_DIM};
 use ftc_core::CoreError;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -74,17 +81,59 @@ fn load_config(task: &std::path::Path, reward: &str) -> PyResult<TaskConfig> {
 /// `"none"`, `"paper"` (the authors' randomisation on panda_joint3), `"all"`
 /// (all arm joints, all fault models), a shipped scenario name
 /// (`assets/scenarios/<name>.yaml`) or a path to a scenario file (`*.yaml`).
-fn fault_plan(faults: &str, cfg: &TaskConfig) -> PyResult<FaultPlan> {
+/// `fault_joint` and `fault_model` (`ftc eval`'s names: `paper`, `locked`,
+/// `limp`, `weak`, `weak:S`, `stuck_at:V`) move a scenario's faults to that
+/// joint and model, as `ftc eval --fault-joint/--fault-model` do.
+fn fault_plan(
+    faults: &str,
+    cfg: &TaskConfig,
+    fault_joint: Option<&str>,
+    fault_model: Option<&str>,
+) -> PyResult<FaultPlan> {
     let names = cfg.joint_names();
-    Ok(match faults {
-        "none" => FaultPlan::None,
-        "paper" => FaultPlan::Random(FaultRandomization::default()),
-        "all" => FaultPlan::Random(FaultRandomization::all_joints_all_models()),
-        path if path.ends_with(".yaml") || path.ends_with(".yml") => {
-            FaultPlan::Scenario(Scenario::load(path, &names).map_err(py_err)?)
+    let random = |r| {
+        if fault_joint.is_some() || fault_model.is_some() {
+            Err(PyValueError::new_err(format!(
+                "fault_joint and fault_model move a scenario's faults; {faults:?} is a \
+                 randomisation: name a scenario (e.g. \"permanent\") instead"
+            )))
+        } else {
+            Ok(FaultPlan::Random(r))
         }
-        name => FaultPlan::Scenario(Scenario::load_named(name, &names).map_err(py_err)?),
-    })
+    };
+    match faults {
+        "none" => Ok(FaultPlan::None),
+        "paper" => random(FaultRandomization::default()),
+        "all" => random(FaultRandomization::all_joints_all_models()),
+        spec => {
+            let s = Scenario::resolve(spec, &names).map_err(py_err)?;
+            let model = fault_model
+                .map(ModelChoice::parse)
+                .transpose()
+                .map_err(py_err)?;
+            if let Some(j) = fault_joint {
+                if !names.contains(&j) {
+                    return Err(py_err(CoreError::UnknownJoint {
+                        name: j.into(),
+                        known: names.join(", "),
+                    }));
+                }
+            }
+            let s = retarget(&s, fault_joint, model.as_ref().map(|m| &m.model));
+            s.validate(&names).map_err(py_err)?;
+            Ok(FaultPlan::Scenario(s))
+        }
+    }
+}
+
+fn autoreset_mode(name: &str) -> PyResult<AutoReset> {
+    match name {
+        "same_step" => Ok(AutoReset::SameStep),
+        "next_step" => Ok(AutoReset::NextStep),
+        other => Err(PyValueError::new_err(format!(
+            "autoreset must be \"same_step\" or \"next_step\", got {other:?}"
+        ))),
+    }
 }
 
 /// The task's constants, as a dict (see [`task_info`]).
@@ -165,7 +214,10 @@ fn task_version(task: Option<PathBuf>) -> PyResult<String> {
 /// (the authors' per-episode randomisation on panda_joint3), `"all"` (every
 /// arm joint, every fault model), a shipped scenario name such as
 /// `"permanent"`, or a scenario file path; `reward`: `"paper"` or `"grasp"`;
-/// `task`: a task file (default the shipped `assets/task.yaml`).
+/// `task`: a task file (default the shipped `assets/task.yaml`); `autoreset`:
+/// `"same_step"` (an ended episode restarts in the step that ended it) or
+/// `"next_step"` (in the next step, whose action is ignored), gymnasium's two
+/// modes; `fault_joint`/`fault_model`: see [`VecEnv::set_faults`].
 #[pyclass(module = "ftc_env")]
 struct VecEnv {
     env: BatchedEnv,
@@ -190,7 +242,11 @@ impl VecEnv {
 #[pymethods]
 impl VecEnv {
     #[new]
-    #[pyo3(signature = (num_envs, seed = 0, faults = "paper", reward = "paper", task = None))]
+    #[pyo3(signature = (
+        num_envs, seed = 0, faults = "paper", reward = "paper", task = None,
+        autoreset = "same_step", fault_joint = None, fault_model = None
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         num_envs: usize,
@@ -198,18 +254,23 @@ impl VecEnv {
         faults: &str,
         reward: &str,
         task: Option<PathBuf>,
+        autoreset: &str,
+        fault_joint: Option<&str>,
+        fault_model: Option<&str>,
     ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be ≥ 1"));
         }
+        let mode = autoreset_mode(autoreset)?;
         let path = task_path(task);
         let cfg = Arc::new(load_config(&path, reward)?);
-        let plan = fault_plan(faults, &cfg)?;
+        let plan = fault_plan(faults, &cfg, fault_joint, fault_model)?;
         let version = task_version_of(&path)?;
         let c = Arc::clone(&cfg);
-        let env = py
+        let mut env = py
             .detach(move || BatchedEnv::new(c, num_envs, plan, seed))
             .map_err(py_err)?;
+        env.set_autoreset(mode);
         Ok(Self {
             env,
             out: BatchStep::default(),
@@ -225,10 +286,44 @@ impl VecEnv {
         self.n()
     }
 
-    /// The fault mix this batch was built with.
+    /// The fault mix of the episodes now (the constructor's, or the last
+    /// [`VecEnv::set_faults`]'s).
     #[getter]
     fn faults(&self) -> String {
         self.faults.clone()
+    }
+
+    /// The autoreset mode: `"same_step"` or `"next_step"`.
+    #[getter]
+    fn autoreset(&self) -> &'static str {
+        match self.env.autoreset() {
+            AutoReset::SameStep => "same_step",
+            AutoReset::NextStep => "next_step",
+        }
+    }
+
+    /// Sets the fault mix of every environment (the constructor's `faults`
+    /// vocabulary); `fault_joint` and `fault_model` move a scenario's faults
+    /// to that joint and model. It applies from each environment's next reset
+    /// (call [`VecEnv::reset`] to apply it to all at once).
+    #[pyo3(signature = (faults, fault_joint = None, fault_model = None))]
+    fn set_faults(
+        &mut self,
+        faults: &str,
+        fault_joint: Option<&str>,
+        fault_model: Option<&str>,
+    ) -> PyResult<()> {
+        let plan = fault_plan(faults, &self.cfg, fault_joint, fault_model)?;
+        self.env.set_fault_plan(&plan);
+        self.faults = match (fault_joint, fault_model) {
+            (None, None) => faults.to_owned(),
+            (j, m) => format!(
+                "{faults} ({}{})",
+                j.unwrap_or(""),
+                m.map(|m| format!(" {m}")).unwrap_or_default()
+            ),
+        };
+        Ok(())
     }
 
     /// The task's constants (as [`task_info`], for this batch's task and reward).
@@ -262,16 +357,28 @@ impl VecEnv {
     }
 
     /// One control step of every environment with `actions` (float32 [n, 9],
-    /// C-contiguous). Returns `(obs, reward, terminated, truncated, failed,
-    /// final_obs, privileged, terms)`:
-    /// obs float32 [n, 23] (of the new episode where one ended),
-    /// reward float32 [n], terminated bool [n] (ended by success),
-    /// truncated bool [n] (ended by time-out), failed bool [n] (ended by a
-    /// reflex of the simulated Franka, or a non-finite physics state: a true
-    /// terminal), final_obs float32 [n, 23] (the last
-    /// observation of an ended episode, else equal to obs), privileged
-    /// float32 [n, 8] (after the step and any reset), terms float32 [n, 8]
-    /// (columns as `info()["reward_terms"]`).
+    /// finite; values beyond ±`info()["action_clip"]` are clipped, as the
+    /// task's action mapping documents).
+    ///
+    /// Returns `(obs, reward, terminated, truncated, success, final_obs,
+    /// privileged, terms, reset)`, the project's episode rule:
+    /// - `terminated` bool [n]: the episode ended where the value after is
+    ///   truly zero: a reflex of the simulated Franka (the arm stopped) or a
+    ///   non-finite physics state;
+    /// - `truncated` bool [n]: it ended by success or by the time limit. A
+    ///   success is not a true terminal (the trainer bootstraps its value, or
+    ///   the agent learns to hover and farm the opening reward);
+    /// - `success` bool [n]: of those, the ones ended by success;
+    /// - obs float32 [n, 23]: after the step (same_step: of the new episode
+    ///   where one ended); final_obs float32 [n, 23]: the last observation of
+    ///   an ended episode, else equal to obs; reward float32 [n];
+    ///   privileged float32 [n, 8] (after the step and any reset); terms
+    ///   float32 [n, 8] (columns as `info()["reward_terms"]`);
+    /// - `reset` bool [n] (next_step only): the environment was reset instead
+    ///   of stepped, its action ignored; its reward is 0 and it ended nothing.
+    ///
+    /// A non-finite action raises `ValueError` naming its `[env, column]`,
+    /// and no environment steps.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
@@ -286,6 +393,7 @@ impl VecEnv {
         Bound<'py, numpy::PyArray2<f32>>,
         Bound<'py, numpy::PyArray2<f32>>,
         Bound<'py, numpy::PyArray2<f32>>,
+        Bound<'py, PyArray1<bool>>,
     )> {
         let n = self.n();
         if actions.shape() != [n, ACTION_DIM] {
@@ -299,23 +407,33 @@ impl VecEnv {
             .map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?
             .to_vec();
         let (env, out) = (&mut self.env, &mut self.out);
-        py.detach(|| env.step(&a, out)).map_err(py_err)?;
+        py.detach(|| env.step(&a, out)).map_err(|e| match e {
+            CoreError::NonFinite { index, value, .. } => PyValueError::new_err(format!(
+                "actions[{}, {}] is {value}: actions must be finite (nothing was stepped)",
+                index / ACTION_DIM,
+                index % ACTION_DIM
+            )),
+            e => py_err(e),
+        })?;
         let o = &self.out;
-        let flags = |v: &[u8]| PyArray1::from_vec(py, v.iter().map(|&x| x != 0).collect());
+        let flags = |f: &dyn Fn(usize) -> bool| PyArray1::from_vec(py, (0..n).map(f).collect());
         Ok((
             PyArray1::from_slice(py, &o.obs).reshape([n, OBS_DIM])?,
             PyArray1::from_slice(py, &o.reward),
-            flags(&o.success),
-            flags(&o.timeout),
-            flags(&o.failed),
+            flags(&|i| o.terminated(i)),
+            flags(&|i| o.truncated(i)),
+            flags(&|i| o.success[i] != 0),
             PyArray1::from_slice(py, &o.final_obs).reshape([n, OBS_DIM])?,
             PyArray1::from_slice(py, &o.privileged).reshape([n, PRIVILEGED_FEATURES])?,
             PyArray1::from_slice(py, &o.terms).reshape([n, REWARD_TERMS])?,
+            flags(&|i| o.reset[i] != 0),
         ))
     }
 
     /// Statistics of the episodes that ended since the last call, as a dict
-    /// of equal-length numpy arrays: `env` (index), `success`,
+    /// of equal-length numpy arrays: `env` (index), `success` (the paper's:
+    /// drawer past the threshold), `success_strict` (that, by a true grasp and
+    /// with no reflex), `reflex` (its name, `""` for none),
     /// `completion_time_s` (NaN without success), `grasp_travel_fraction`,
     /// `opened_by_grasp`, `peak_ee_speed` (m/s), `peak_joint_speed_ratio`,
     /// `return`, `steps`, `drawer_travel_m`.
@@ -332,6 +450,21 @@ impl VecEnv {
         d.set_item(
             "success",
             PyArray1::from_vec(py, f.iter().map(|(_, s)| s.success).collect::<Vec<_>>()),
+        )?;
+        d.set_item(
+            "success_strict",
+            PyArray1::from_vec(
+                py,
+                f.iter()
+                    .map(|(_, s)| s.success_strict())
+                    .collect::<Vec<_>>(),
+            ),
+        )?;
+        d.set_item(
+            "reflex",
+            f.iter()
+                .map(|(_, s)| s.reflex.as_ref().map(|r| r.kind.name()).unwrap_or(""))
+                .collect::<Vec<_>>(),
         )?;
         d.set_item(
             "completion_time_s",
@@ -377,10 +510,11 @@ impl VecEnv {
     }
 }
 
-/// The Python module.
+/// The Python module (`ftc_env._ftc_env`, re-exported by the `ftc_env` package).
 #[pymodule]
-fn ftc_env(m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn _ftc_env(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
+    m.add_class::<evaluator::Evaluator>()?;
     m.add_function(wrap_pyfunction!(task_info, m)?)?;
     m.add_function(wrap_pyfunction!(task_version, m)?)?;
     m.add("OBS_DIM", OBS_DIM)?;

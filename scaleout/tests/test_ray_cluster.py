@@ -1,0 +1,170 @@
+"""ftc_ray on a real two-node Ray cluster on this machine (`ray start --head` and a second
+`ray start --address`, one CPU each, loopback ports): distributed eval equals in-process `ftc eval`
+episode by episode, a killed node loses no episode, and a 2-actor training smoke run exports a
+valid policy."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import build_products
+import cargo_artifacts
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+RAY = shutil.which("ray", path=str(Path(sys.executable).parent)) or shutil.which("ray")
+if RAY is None:
+    build_products.missing("the ray command (requirements.txt)", "scripts/setup-python.sh")
+build_products.require_module("ftc_env", "the ftc_env extension", "training/build.sh .venv")
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cluster:
+    """A head node and one worker node, each `--num-cpus 1`, in their own temp dir and process groups."""
+
+    def __init__(self, tmp: Path):
+        self.port = free_port()
+        self.address = f"127.0.0.1:{self.port}"
+        self.env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "PYTHONPATH": os.pathsep.join(
+            [str(REPO / "scaleout"), os.environ.get("PYTHONPATH", "")])}
+        self.tmp = tmp
+        self.procs: list[subprocess.Popen] = []
+        self.start_node(head=True)
+        self.start_node(head=False)
+
+    def start_node(self, head: bool) -> subprocess.Popen:
+        args = [RAY, "start", "--block", "--num-cpus", "1", "--disable-usage-stats",
+                "--node-ip-address", "127.0.0.1"]
+        if head:
+            args += ["--head", "--port", str(self.port), "--include-dashboard", "false",
+                     "--temp-dir", str(self.tmp / "ray")]
+        else:
+            args += ["--address", self.address]
+        log = open(self.tmp / f"node{len(self.procs)}.log", "w")  # noqa: SIM115 (kept open with the node)
+        p = subprocess.Popen(args, env=self.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        self.procs.append(p)
+        return p
+
+    def wait_nodes(self, n: int, timeout: float = 90.0) -> None:
+        import ray
+
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            if len([x for x in ray.nodes() if x.get("Alive")]) >= n:
+                return
+            time.sleep(0.5)
+        raise TimeoutError(f"{n} Ray nodes did not come up in {timeout} s (logs in {self.tmp})")
+
+    def kill_worker_node(self) -> None:
+        os.killpg(self.procs[1].pid, signal.SIGKILL)
+
+    def stop(self) -> None:
+        for p in reversed(self.procs):
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGTERM)
+        for p in self.procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    import ray
+
+    # Ray's sockets live under its temp dir, and AF_UNIX paths must stay under 108 bytes: a short one.
+    c = Cluster(Path(tempfile.mkdtemp(prefix="ftcray", dir="/tmp")))
+    try:
+        # The head must be up before a driver connects.
+        t0 = time.monotonic()
+        while True:
+            try:
+                ray.init(address=c.address, log_to_driver=False)
+                break
+            except ConnectionError:
+                if time.monotonic() - t0 > 60:
+                    raise
+                time.sleep(1)
+        c.wait_nodes(2)
+        yield c
+    finally:
+        ray.shutdown()
+        c.stop()
+        shutil.rmtree(c.tmp, ignore_errors=True)
+
+
+def in_process(tmp_path: Path, controller: str, scenarios: str, episodes: int, seed: int) -> dict:
+    ftc = cargo_artifacts.executable("ftc-cli", "ftc")
+    out = tmp_path / "local.json"
+    subprocess.run([str(ftc), "eval", "--controller", controller, "--scenarios", scenarios, "--episodes",
+                    str(episodes), "--seed", str(seed), "--json", str(out)], check=True, capture_output=True,
+                   timeout=600)
+    return json.loads(out.read_text())
+
+
+def outcomes(doc: dict) -> list[list[dict]]:
+    return [row["outcomes"] for row in doc["scenarios"]]
+
+
+def test_distributed_eval_equals_in_process_episode_by_episode(cluster, tmp_path):
+    from ftc_ray import EvalJob, run_eval
+
+    job = EvalJob(controller="ik-fault-aware", scenarios="no_fault,permanent", episodes=6, seed=17, chunk=2)
+    doc, table = run_eval(job, progress=False)
+    local = in_process(tmp_path, "ik-fault-aware", "no_fault,permanent", 6, 17)
+    assert doc["via"] == "ray" and doc["ray"]["nodes"] == 2 and doc["ray"]["workers"] == 2
+    assert outcomes(doc) == outcomes(local), "every episode's outcome equals the in-process run's"
+    strip = ("outcomes",)
+    for a, b in zip(doc["scenarios"], local["scenarios"], strict=True):
+        assert {k: v for k, v in a.items() if k not in strip} == {k: v for k, v in b.items() if k not in strip}
+    assert set(doc) - {"ray", "via"} == set(local), "the same document schema as ftc eval --json (--graph has via too)"
+    assert "| scenario (ik-fault-aware)" in table
+
+
+def test_ray_rollouts_train_as_the_local_trainer_and_export_a_valid_policy(cluster, tmp_path):
+    sys.path.insert(0, str(REPO / "training"))
+    import onnxruntime as ort
+    import ppo
+
+    rows = {}
+    for name, extra in (("local", []), ("ray1", ["--ray", cluster.address]),
+                        ("ray2", ["--ray", cluster.address, "--ray-actors", "2"])):
+        args = ppo.parse_args(["--smoke", "--exp-name", name, "--run-dir", str(tmp_path), *extra])
+        rows[name] = ppo.train(args)
+    for k in ("loss/policy", "loss/value", "reward/total", "loss/approx_kl"):
+        assert rows["ray1"][k] == rows["local"][k], f"one Ray actor runs the local trainer's run: {k}"
+    assert rows["ray2"]["global_step"] == rows["local"]["global_step"]
+    policy = tmp_path / "ray2" / "policy.onnx"
+    sess = ort.InferenceSession(str(policy), providers=["CPUExecutionProvider"])
+    out = sess.run(None, {"obs": __import__("numpy").zeros((1, 23), "float32")})[0]
+    assert out.shape == (1, 9)
+    assert sess.get_modelmeta().custom_metadata_map["contract_version"] == ppo.CONTRACT_VERSION
+
+
+def test_a_killed_node_loses_no_episode(cluster, tmp_path):
+    from ftc_ray import EvalJob, run_eval
+
+    def kill_after_two(done: int) -> None:
+        if done == 2:  # mid-campaign: both workers busy, one on the node that dies
+            cluster.kill_worker_node()
+
+    job = EvalJob(controller="ik", scenarios="no_fault", episodes=16, seed=3, chunk=1)
+    doc, _ = run_eval(job, progress=False, on_chunk=kill_after_two)
+    local = in_process(tmp_path, "ik", "no_fault", 16, 3)
+    assert outcomes(doc) == outcomes(local), "all 16 episodes, each as in-process"
+    assert doc["ray"]["chunks_retried"] >= 1, "the killed node's chunk ran again elsewhere"
