@@ -22,11 +22,11 @@ phase cargo clippy --workspace --all-targets -- -D warnings
 phase scripts/setup-python.sh
 phase scripts/build-interfaces.sh .venv
 phase cargo test --workspace --release
-# Every binary and example in one build with cargo test's features: a no-op
-# link step here, and the Python tests' own build call (tests/cargo_artifacts.py)
-# finds everything built.
-phase cargo build --workspace --release --bins --examples
-phase training/build.sh .venv
+# Every library (the Python extension's cdylib too), binary and example in one
+# build with cargo test's features: little more than link steps here, and the
+# Python tests' own build call (tests/cargo_artifacts.py) finds everything built.
+phase cargo build --workspace --release --lib --bins --examples
+phase training/build.sh .venv --prebuilt "${CARGO_TARGET_DIR:-target}/release/libftc_env.so"
 phase .venv/bin/ruff check training tests scripts scaleout
 phase .venv/bin/python -m pytest -q --durations=15 training tests scaleout/tests
 echo "== [$((SECONDS - t0)) s] all passed" >&2

@@ -647,7 +647,9 @@ def ray_rollouts(args: Args, info: dict):
             self.agent.load_state_dict(weights)
             return self.rollout.collect(self.agent)
 
-    opts = {"num_cpus": args.ray_actor_cpus, "scheduling_strategy": "SPREAD"}
+    # Idle OpenMP threads of an actor must not spin while the learner updates (as in this process).
+    opts = {"num_cpus": args.ray_actor_cpus, "scheduling_strategy": "SPREAD",
+            "runtime_env": {"env_vars": {"OMP_WAIT_POLICY": "PASSIVE"}}}
     actors = [RolloutActor.options(**opts).remote(args, k) for k in range(args.ray_actors)]
 
     def reset(iteration: int) -> None:
