@@ -40,7 +40,11 @@ def main(argv=None) -> int:
                   fault_model=a.fault_model, episodes=a.episodes, seed=a.seed, task=a.task, chunk=a.chunk,
                   threads_per_worker=a.threads_per_worker)
     t0 = time.perf_counter()
-    doc, table = run_eval(job, workers=a.workers, progress=not a.no_progress)
+    try:
+        doc, table = run_eval(job, workers=a.workers, progress=not a.no_progress)
+    except ValueError as e:  # a bad controller, scenario, fault or task file: ftc eval's message
+        print(f"python -m ftc_ray eval: {e}", file=sys.stderr)
+        return 2
     print(table, end="")
     n = a.episodes * len(doc["scenarios"])
     r = doc["ray"]

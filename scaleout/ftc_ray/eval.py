@@ -51,12 +51,6 @@ class EvalWorker:
         self.evaluator = ftc_env.Evaluator(job.controller, job.scenarios, job.fault_joint, job.fault_model,
                                            job.task)
 
-    def scenarios(self) -> list[str]:
-        return self.evaluator.scenarios
-
-    def node(self) -> str:
-        return ray.get_runtime_context().get_node_id()
-
     def run(self, seed: int, start: int, count: int) -> tuple[int, str]:
         return start, self.evaluator.run(seed, start, count)
 
@@ -75,12 +69,16 @@ def run_eval(job: EvalJob, workers: int | None = None, progress: bool = True,
     job.controller = _absolute(job.controller)
     job.scenarios = ",".join(_absolute(s.strip()) for s in job.scenarios.split(","))
     job.task = _absolute(job.task)
+    import ftc_env
+
+    # Here first: a bad controller, scenario or fault is a ValueError with its message, before any actor
+    # starts; the driver needs it anyway for the document.
+    local = ftc_env.Evaluator(job.controller, job.scenarios, job.fault_joint, job.fault_model, job.task)
+    names = local.scenarios
     if workers is None:
         workers = max(1, int(ray.cluster_resources().get("CPU", 1)) // job.threads_per_worker)
     opts = {"num_cpus": job.threads_per_worker, "scheduling_strategy": "SPREAD"}
     actors = [EvalWorker.options(**opts).remote(job) for _ in range(workers)]
-    # The first actor's scenarios: a bad controller or scenario fails here, with its message.
-    names = ray.get(actors[0].scenarios.remote())
     chunks = [(s, min(job.chunk, job.episodes - s)) for s in range(0, job.episodes, job.chunk)]
     todo = list(reversed(chunks))
     running: dict = {}
@@ -124,9 +122,6 @@ def run_eval(job: EvalJob, workers: int | None = None, progress: bool = True,
     if bar is not None:
         bar.close()
     per = [[o for s in sorted(done) for o in done[s][k]] for k in range(len(names))]
-    import ftc_env
-
-    local = ftc_env.Evaluator(job.controller, job.scenarios, job.fault_joint, job.fault_model, job.task)
     joined = json.dumps(per)
     doc = json.loads(local.document(joined, job.seed, wall, "ray"))
     doc["ray"] = {"workers": workers, "threads_per_worker": job.threads_per_worker, "chunk": job.chunk,

@@ -59,7 +59,7 @@ class Cluster:
         self.procs.append(p)
         return p
 
-    def wait_nodes(self, n: int, timeout: float = 90.0) -> None:
+    def wait_nodes(self, n: int, timeout: float = 180.0) -> None:
         import ray
 
         t0 = time.monotonic()
@@ -97,7 +97,7 @@ def cluster(tmp_path_factory):
                 ray.init(address=c.address, log_to_driver=False)
                 break
             except ConnectionError:
-                if time.monotonic() - t0 > 60:
+                if time.monotonic() - t0 > 180:  # a loaded 2-core box starts a head slowly
                     raise
                 time.sleep(1)
         c.wait_nodes(2)
@@ -168,3 +168,12 @@ def test_a_killed_node_loses_no_episode(cluster, tmp_path):
     local = in_process(tmp_path, "ik", "no_fault", 16, 3)
     assert outcomes(doc) == outcomes(local), "all 16 episodes, each as in-process"
     assert doc["ray"]["chunks_retried"] >= 1, "the killed node's chunk ran again elsewhere"
+
+
+def test_a_bad_controller_or_scenario_is_refused_before_any_actor_starts():
+    from ftc_ray import EvalJob, run_eval
+
+    with pytest.raises(ValueError, match="invalid IK mode: nope"):
+        run_eval(EvalJob(controller="nope"), progress=False)
+    with pytest.raises(ValueError, match="no_such_scenario"):
+        run_eval(EvalJob(scenarios="no_such_scenario"), progress=False)

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use ftc_core::config::TaskConfig;
+use ftc_core::controller::IkMode;
 use ftc_core::eval::{self, EpisodeOutcome, EvalDocument};
 use ftc_core::fault::Scenario;
 use ftc_core::report::{eval_scenarios, ControllerSpec};
@@ -67,6 +68,10 @@ impl Evaluator {
         fault_model: Option<&str>,
         task: Option<PathBuf>,
     ) -> PyResult<Self> {
+        if !ftc_policy::controllers::is_policy_file(controller) {
+            // The IK mode's own message ("invalid IK mode: ... expected one of ...").
+            IkMode::from_name(controller).map_err(py_err)?;
+        }
         let path = task_path(task);
         let cfg = Arc::new(TaskConfig::from_file(&path).map_err(py_err)?);
         let list = eval_scenarios(&cfg, scenarios, fault_joint, fault_model).map_err(py_err)?;
