@@ -14,7 +14,8 @@ ftc=${FTC:-target/release/ftc}
 out=results/scaleout
 mkdir -p "$out"
 port=6390
-export RAY_USAGE_STATS_ENABLED=0 PYTHONPATH="$PWD/scaleout:$PWD/training${PYTHONPATH:+:$PYTHONPATH}"
+# RAY_AUTH_MODE explicit: a loopback cluster without tokens, whatever ~/.ray/auth_token holds.
+export RAY_USAGE_STATS_ENABLED=0 RAY_AUTH_MODE=disabled PYTHONPATH="$PWD/scaleout:$PWD/training${PYTHONPATH:+:$PYTHONPATH}"
 trap '$ray stop --force >/dev/null 2>&1 || true' EXIT
 start_head() { $ray start --head --port $port --num-cpus 2 --node-ip-address 127.0.0.1 --include-dashboard false --disable-usage-stats >/dev/null; }
 add_node() { $ray start --address 127.0.0.1:$port --num-cpus 2 --node-ip-address 127.0.0.1 --disable-usage-stats >/dev/null; }

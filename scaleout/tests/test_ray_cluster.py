@@ -39,7 +39,11 @@ class Cluster:
     def __init__(self, tmp: Path):
         self.port = free_port()
         self.address = f"127.0.0.1:{self.port}"
-        self.env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "PYTHONPATH": os.pathsep.join(
+        # RAY_AUTH_MODE explicit: with it unset, `ray start --head` turns token auth on whenever a
+        # ~/.ray/auth_token exists (any earlier local `ray.init()` writes one), and this driver, started
+        # without it, is then refused (InvalidAuthToken). A loopback test cluster runs without tokens.
+        self.env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0", "RAY_AUTH_MODE": "disabled",
+                    "PYTHONPATH": os.pathsep.join(
             [str(REPO / "scaleout"), os.environ.get("PYTHONPATH", "")])}
         self.tmp = tmp
         self.procs: list[subprocess.Popen] = []
@@ -89,6 +93,8 @@ def cluster(tmp_path_factory):
 
     # Ray's sockets live under its temp dir, and AF_UNIX paths must stay under 108 bytes: a short one.
     c = Cluster(Path(tempfile.mkdtemp(prefix="ftcray", dir="/tmp")))
+    auth = os.environ.get("RAY_AUTH_MODE")
+    os.environ["RAY_AUTH_MODE"] = "disabled"  # this driver as the nodes (see Cluster)
     try:
         # The head must be up before a driver connects.
         t0 = time.monotonic()
@@ -106,6 +112,10 @@ def cluster(tmp_path_factory):
         ray.shutdown()
         c.stop()
         shutil.rmtree(c.tmp, ignore_errors=True)
+        if auth is None:
+            os.environ.pop("RAY_AUTH_MODE", None)
+        else:
+            os.environ["RAY_AUTH_MODE"] = auth
 
 
 def in_process(tmp_path: Path, controller: str, scenarios: str, episodes: int, seed: int) -> dict:
