@@ -301,7 +301,7 @@ fn run() -> Result<ExitCode> {
             trace_rate,
         } => {
             let s = if fault_joint.is_some() || fault_model.is_some() || trace.is_some() {
-                let sc = report::eval_scenarios(
+                let sc = ftc_core::report::eval_scenarios(
                     &cfg,
                     &scenario,
                     fault_joint.as_deref(),

@@ -35,21 +35,6 @@ pub fn controller_spec(cfg: &Arc<TaskConfig>, name: &str) -> Result<ControllerSp
     )?)
 }
 
-/// The scenarios of `ftc eval` (ftc-core's [`report::eval_scenarios`]).
-pub fn eval_scenarios(
-    cfg: &TaskConfig,
-    scenarios: &str,
-    fault_joint: Option<&str>,
-    fault_model: Option<&str>,
-) -> Result<Vec<Scenario>> {
-    Ok(report::eval_scenarios(
-        cfg,
-        scenarios,
-        fault_joint,
-        fault_model,
-    )?)
-}
-
 /// Options of `ftc eval` (in-process, or over the graph with `--graph`).
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -120,7 +105,7 @@ pub fn eval_json(
 
 /// `ftc eval`: prints the table and writes it as JSON/CSV/Markdown.
 pub fn eval_command(cfg: &Arc<TaskConfig>, a: EvalArgs) -> Result<()> {
-    let list = eval_scenarios(
+    let list = report::eval_scenarios(
         cfg,
         &a.scenarios,
         a.fault_joint.as_deref(),
