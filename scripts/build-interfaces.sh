@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Build the ROS 2 interface package msgs/ftc_interfaces into a Python venv that
-# holds the ROS 2 Jazzy wheels from PyPI (no ROS install), so that rclpy in that
-# venv can use ftc_interfaces/msg/* and ftc_interfaces/srv/*.
+# Build the ROS 2 interface packages msgs/tf2_msgs (TFMessage, not among the
+# wheels) and msgs/ftc_interfaces into a Python venv that holds the ROS 2 Jazzy
+# wheels from PyPI (no ROS install), so that rclpy in that venv can use
+# tf2_msgs/msg/TFMessage, ftc_interfaces/msg/* and ftc_interfaces/srv/*.
 #
 # Usage: scripts/build-interfaces.sh <venv> [--force]
 #
@@ -39,6 +40,8 @@ fi
 
 SCRIPT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
 REPO=$(cd "$(dirname "$SCRIPT")/.." && pwd)
+# In build order (none depends on another here).
+PACKAGES=(tf2_msgs ftc_interfaces)
 PKG_SRC="$REPO/msgs/ftc_interfaces"
 [[ -d $VENV_ARG ]] || { echo "error: venv '$VENV_ARG' does not exist" >&2; exit 1; }
 VENV=$(cd "$VENV_ARG" && pwd)
@@ -53,7 +56,6 @@ export PATH="$VENV/bin:$PATH"
 unset PYTHONHOME
 export ROS_DISTRO=jazzy
 
-BUILD_DIR="$VENV/var/ftc_interfaces/build"
 STAMP="$VENV/var/ftc_interfaces/stamp"
 
 # The check that proves the install: rclpy's typesupport lookup must find the
@@ -61,11 +63,13 @@ STAMP="$VENV/var/ftc_interfaces/stamp"
 check_import() {
   AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" "$PY" - <<'EOF'
 from ftc_interfaces.msg import ActivePolicy, EpisodeStatus, FaultStatus, TrainingProgress  # noqa: F401
+from tf2_msgs.msg import TFMessage
 from ftc_interfaces.srv import InjectFault, LoadScenario, ResetEpisode, SwapPolicy  # noqa: F401
 from rclpy.type_support import check_for_type_support
 check_for_type_support(InjectFault)
 check_for_type_support(EpisodeStatus)
 assert InjectFault.Request.MODEL_STUCK_AT == "stuck_at"
+check_for_type_support(TFMessage)
 EOF
 }
 
@@ -74,14 +78,14 @@ source_hash() {
   {
     cat "$SCRIPT"
     "$PY" -c 'import sys; print(sys.version)'
-    find "$PKG_SRC" -type f \( -name '*.msg' -o -name '*.srv' -o -name 'package.xml' -o -name 'CMakeLists.txt' \) \
+    find "${PACKAGES[@]/#/$REPO/msgs/}" -type f \( -name '*.msg' -o -name '*.srv' -o -name 'package.xml' -o -name 'CMakeLists.txt' \) \
       -print0 | sort -z | xargs -0 sha256sum
   } | sha256sum | cut -d' ' -f1
 }
 
 HASH=$(source_hash)
 if [[ $FORCE -eq 0 && -f $STAMP && $(cat "$STAMP") == "$HASH" ]] && check_import 2>/dev/null; then
-  echo "ftc_interfaces is up to date in $VENV"
+  echo "${PACKAGES[*]} up to date in $VENV"
   exit 0
 fi
 
@@ -119,8 +123,8 @@ NUMPY_INCLUDE=$("$PY" -c 'import numpy; print(numpy.get_include())')
   echo "error: Python.h not found in $PY_INCLUDE: the generated Python extension needs the Python headers" >&2
   exit 1
 }
-mkdir -p "$BUILD_DIR"
-HOOK="$BUILD_DIR/../fix_imported_includes.cmake"
+mkdir -p "$VENV/var/ftc_interfaces"
+HOOK="$VENV/var/ftc_interfaces/fix_imported_includes.cmake"
 cat >"$HOOK" <<'EOF'
 # Injected with CMAKE_PROJECT_INCLUDE by scripts/build-interfaces.sh.
 # The PyPI wheels' exported targets name include dirs of the machine they were
@@ -159,40 +163,51 @@ EOF
 export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 
-echo "== configuring ftc_interfaces"
-"$VENV/bin/cmake" -S "$PKG_SRC" -B "$BUILD_DIR" -G Ninja \
-  -DCMAKE_BUILD_TYPE=Release \
-  -DCMAKE_INSTALL_PREFIX="$VENV" \
-  -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja" \
-  -DPython3_EXECUTABLE="$PY" \
-  -DPython3_FIND_VIRTUALENV=ONLY \
-  -DBUILD_TESTING=OFF \
-  -DCMAKE_PROJECT_INCLUDE="$HOOK" \
-  -DFTC_PYTHON_INCLUDE="$PY_INCLUDE" \
-  -DFTC_NUMPY_INCLUDE="$NUMPY_INCLUDE" \
-  >"$BUILD_DIR/../configure.log" 2>&1 || {
-  tail -n 40 "$BUILD_DIR/../configure.log" >&2
-  echo "error: configure failed; full log: $BUILD_DIR/../configure.log" >&2
-  exit 1
+build_package() {
+  local pkg=$1
+  # Each package in a build dir of its own (ftc_interfaces keeps its old one).
+  local BUILD_DIR="$VENV/var/ftc_interfaces/build"
+  [[ $pkg == ftc_interfaces ]] || BUILD_DIR="$VENV/var/ftc_interfaces/build-$pkg"
+  mkdir -p "$BUILD_DIR"
+  echo "== configuring $pkg"
+  "$VENV/bin/cmake" -S "$REPO/msgs/$pkg" -B "$BUILD_DIR" -G Ninja \
+    -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_INSTALL_PREFIX="$VENV" \
+    -DCMAKE_MAKE_PROGRAM="$VENV/bin/ninja" \
+    -DPython3_EXECUTABLE="$PY" \
+    -DPython3_FIND_VIRTUALENV=ONLY \
+    -DBUILD_TESTING=OFF \
+    -DCMAKE_PROJECT_INCLUDE="$HOOK" \
+    -DFTC_PYTHON_INCLUDE="$PY_INCLUDE" \
+    -DFTC_NUMPY_INCLUDE="$NUMPY_INCLUDE" \
+    >"$BUILD_DIR/../configure.log" 2>&1 || {
+    tail -n 40 "$BUILD_DIR/../configure.log" >&2
+    echo "error: configure failed; full log: $BUILD_DIR/../configure.log" >&2
+    exit 1
+  }
+
+  # 4. Build and install into the venv prefix.
+  echo "== building $pkg"
+  "$VENV/bin/cmake" --build "$BUILD_DIR" --parallel "${FTC_BUILD_JOBS:-2}" \
+    >"$BUILD_DIR/../build.log" 2>&1 || {
+    tail -n 40 "$BUILD_DIR/../build.log" >&2
+    echo "error: build failed; full log: $BUILD_DIR/../build.log" >&2
+    exit 1
+  }
+  "$VENV/bin/cmake" --install "$BUILD_DIR" >"$BUILD_DIR/../install.log" 2>&1 || {
+    tail -n 40 "$BUILD_DIR/../install.log" >&2
+    echo "error: install failed; full log: $BUILD_DIR/../install.log" >&2
+    exit 1
+  }
 }
 
-# 4. Build and install into the venv prefix.
-echo "== building ftc_interfaces"
-"$VENV/bin/cmake" --build "$BUILD_DIR" --parallel "${FTC_BUILD_JOBS:-2}" \
-  >"$BUILD_DIR/../build.log" 2>&1 || {
-  tail -n 40 "$BUILD_DIR/../build.log" >&2
-  echo "error: build failed; full log: $BUILD_DIR/../build.log" >&2
-  exit 1
-}
-"$VENV/bin/cmake" --install "$BUILD_DIR" >"$BUILD_DIR/../install.log" 2>&1 || {
-  tail -n 40 "$BUILD_DIR/../install.log" >&2
-  echo "error: install failed; full log: $BUILD_DIR/../install.log" >&2
-  exit 1
-}
+for pkg in "${PACKAGES[@]}"; do
+  build_package "$pkg"
+done
 
 if ! check_import; then
-  echo "error: ftc_interfaces installed into $VENV but does not import with its typesupport" >&2
+  echo "error: ${PACKAGES[*]} installed into $VENV but do not import with their typesupport" >&2
   exit 1
 fi
 echo "$HASH" >"$STAMP"
-echo "ftc_interfaces built and installed into $VENV in $(($(date +%s) - START)) s"
+echo "${PACKAGES[*]} built and installed into $VENV in $(($(date +%s) - START)) s"

@@ -3,6 +3,7 @@
     python3 scripts/results_table.py results/eval_policy_default.json results/eval_ik*.json
     python3 scripts/results_table.py --motion results/eval_ik-fault-aware.json
     python3 scripts/results_table.py --report results/report.json
+    python3 scripts/results_table.py --report results/report.json results/report_default_policy.json
 
 With `--report`: the same table from `ftc report --out` JSON, over its headline cells (no fault and
 the paper's fault on panda_joint3 under each schedule), every controller of the report.
@@ -57,14 +58,27 @@ def motion(paths: list[str]) -> None:
             )
 
 
-def report(path: str) -> None:
-    doc = json.loads(Path(path).read_text())
-    names = [c["controller"] for c in doc["controllers"]]
-    rows = [c for c in doc["cells"] if c["headline_cell"]]
+def report(paths: list[str]) -> None:
+    """Several reports of the same cells and seed merge: a controller takes its results from the last
+    report that has it (e.g. a newly shipped policy evaluated with the yardstick alone)."""
+    docs = [json.loads(Path(p).read_text()) for p in paths]
+    key = ("scenario", "joint", "model")
+    for d in docs[1:]:
+        if d["seed"] != docs[0]["seed"]:
+            raise SystemExit(f"reports of seeds {docs[0]['seed']} and {d['seed']} do not pair their episodes")
+    names: list[str] = []
+    source: dict[str, dict] = {}
+    for d in docs:
+        for c in d["controllers"]:
+            if c["controller"] not in names:
+                names.append(c["controller"])
+            source[c["controller"]] = {tuple(x[k] for k in key): x for x in d["cells"]}
+    rows = [c for c in docs[0]["cells"] if c["headline_cell"]]
     print("| scenario | " + " | ".join(f"`{n}`" for n in names) + " |")
     print("|---" * (len(names) + 1) + "|")
     for c in rows:
-        print(f"| {c['scenario']} | " + " | ".join(cell(c["results"][n]) for n in names) + " |")
+        k = tuple(c[x] for x in key)
+        print(f"| {c['scenario']} | " + " | ".join(cell(source[n][k]["results"][n]) for n in names) + " |")
 
 
 def main(paths: list[str]) -> None:
@@ -72,7 +86,7 @@ def main(paths: list[str]) -> None:
         motion(paths[1:])
         return
     if paths and paths[0] == "--report":
-        report(paths[1])
+        report(paths[1:])
         return
     runs = [json.loads(Path(p).read_text()) for p in paths]
     scenarios = [r["scenario"] for r in runs[0]["scenarios"]]

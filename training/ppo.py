@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import csv
 import dataclasses
 import inspect
 import itertools
@@ -41,11 +40,14 @@ import numpy as np
 # Idle OpenMP threads must not spin while the Rust simulation owns the cores.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import torch
+from ros_bridge import RosBridge
+from run_log import Logger, plot_rewards
 from torch import nn
 from torch.distributions.normal import Normal
 
-CONTRACT_VERSION = "ftc-policy/1"
 REPO = Path(__file__).resolve().parent.parent
+# Actions 0..6 move the arm joints, 7 and 8 the fingers (the task's joint order).
+ARM_JOINTS = 7
 
 
 @dataclass
@@ -66,6 +68,9 @@ class Args:
     """reward variant: paper | grasp"""
     task: str = ""
     """task file (default: the shipped assets/task.yaml); an export carries that file's task version"""
+    action_interface: str = "increment"
+    """how actions become joint targets: increment (the authors') | residual:<ik mode>:<arm rad>:<finger m>
+    (corrections of that IK controller's targets, e.g. residual:ik-fault-aware:0.1:0.01)"""
     num_envs: int = 128
     """parallel environments"""
     num_steps: int = 32
@@ -106,6 +111,8 @@ class Args:
     """normalised observations are clipped to +-this"""
     init_log_std: float = 0.0
     """initial log standard deviation of the actions"""
+    init_log_std_fingers: float = math.nan
+    """initial log standard deviation of the two finger actions (default: --init-log-std)"""
     hidden: str = "512,256"
     """hidden layer sizes of actor and critic (ReLU)"""
     checkpoint_every: int = 25
@@ -226,7 +233,10 @@ class Agent(nn.Module):
         self.obs_rms = RunningMeanStd(obs_dim, clip=args.obs_norm_clip) if args.norm_obs else None
         self.actor = Actor(obs_dim, act_dim, hidden, self.obs_rms)
         self.critic = mlp(obs_dim + priv_dim, hidden, 1, out_gain=1.0)
-        self.log_std = nn.Parameter(torch.full((act_dim,), args.init_log_std))
+        log_std = torch.full((act_dim,), args.init_log_std)
+        if not math.isnan(args.init_log_std_fingers):
+            log_std[ARM_JOINTS:] = args.init_log_std_fingers
+        self.log_std = nn.Parameter(log_std)
 
     def value(self, obs: torch.Tensor, priv: torch.Tensor) -> torch.Tensor:
         return self.critic(torch.cat([self.actor.norm(obs), priv], -1)).squeeze(-1)
@@ -290,37 +300,19 @@ def git_commit() -> str:
         return "unknown"
 
 
-def policy_contract(info: dict, trained_with: dict) -> dict[str, str]:
-    """The policy contract written into the ONNX metadata_props (every value a string)."""
-    n_arm = 7
-    layout = {
-        "clip": info["obs_clip"],
-        "terms": [
-            {"name": "joint_pos", "size": 9, "scale": "2*(q-lower)/(upper-lower)-1",
-             "lower": info["joint_lower"], "upper": info["joint_upper"]},
-            {"name": "joint_vel", "size": 9, "scale": info["obs_velocity_scale"]},
-            {"name": "to_target", "size": 3, "scale": 1.0,
-             "meaning": "drawer grasp point - robot grasp point, world frame, m"},
-            {"name": "drawer_pos", "size": 1, "scale": 1.0, "meaning": "drawer joint position, m"},
-            {"name": "drawer_vel", "size": 1, "scale": 1.0, "meaning": "drawer joint velocity, m/s"},
-        ],
-    }
-    speed = [info["arm_speed_scale"]] * n_arm + [info["finger_speed_scale"]] * (len(info["joint_names"]) - n_arm)
-    return {
-        "contract_version": CONTRACT_VERSION,
-        "task_version": info["task_version"],
-        "obs_dim": str(info["obs_dim"]),
-        "action_dim": str(info["action_dim"]),
-        "joint_names": json.dumps(info["joint_names"]),
-        "obs_layout": json.dumps(layout),
-        "obs_normalization": "baked into the graph (running mean/std, clipped)",
-        "action_scale": repr(float(info["action_scale"])),
-        "action_clip": repr(float(info["action_clip"])),
-        "speed_scales": json.dumps(speed),
-        "action_mapping": "target += speed_scale * control_period_s * clamp(a, -clip, clip) * action_scale",
-        "control_period_s": repr(float(info["control_dt_s"])),
-        "trained_with": json.dumps(trained_with),
-    }
+def policy_contract(args: Args, info: dict, trained_with: dict) -> dict[str, str]:
+    """The policy contract for the ONNX metadata_props (every value a string), as ftc-policy defines
+    it (`ftc_env.policy_contract`, from Rust: the layout, scales and versions are written once there).
+    Refused if the task file changed since `info` (the task the policy was trained on) was taken."""
+    from ftc_env import policy_contract as contract_of_task
+
+    meta = dict(contract_of_task(json.dumps(trained_with), reward=args.reward, task=args.task or None,
+                                 action_interface=args.action_interface))
+    if meta["task_version"] != info["task_version"]:
+        raise RuntimeError(f"the task file changed since this policy was trained ({info['task_version']} then, "
+                           f"{meta['task_version']} now); its contract would be false "
+                           "(see training/restamp_for_evaluation.py)")
+    return meta
 
 
 def export_onnx(actor: Actor, path: Path, metadata: dict[str, str], obs_dim: int) -> float:
@@ -357,132 +349,6 @@ def export_onnx(actor: Actor, path: Path, metadata: dict[str, str], obs_dim: int
     return worst
 
 
-# ----------------------------------------------------------------------------- ROS (optional)
-
-
-class RosBridge:
-    """Progress publisher and SwapPolicy client; only built with --ros."""
-
-    def __init__(self, args: Args):
-        import rclpy
-
-        rclpy.init()
-        self.rclpy = rclpy
-        self.node = rclpy.create_node("ftc_trainer")
-        try:
-            from ftc_interfaces.msg import TrainingProgress
-
-            self.msg_type, self.typed = TrainingProgress, True
-        except ImportError:
-            from std_msgs.msg import String
-
-            self.msg_type, self.typed = String, False
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-        # Latched: a dashboard (or test) that joins late still gets the latest progress.
-        latched = QoSProfile(
-            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-        )
-        self.pub = self.node.create_publisher(self.msg_type, args.ros_progress_topic, latched)
-        try:
-            from ftc_interfaces.srv import SwapPolicy
-
-            self.swap_client = self.node.create_client(SwapPolicy, args.ros_swap_service)
-            self.swap_type = SwapPolicy
-        except ImportError:
-            self.swap_client = None
-        self.log = self.node.get_logger()
-
-    def publish(self, row: dict) -> None:
-        m = self.msg_type()
-        if self.typed:
-            m.iteration, m.env_steps = int(row["iteration"]), int(row["global_step"])
-            m.mean_return = float(np.nan_to_num(row["episode/return"]))
-            m.success_rate = float(np.nan_to_num(row["episode/success_rate"]))
-            m.wall_time_s = float(row["time/wall_s"])
-        else:
-            m.data = json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()})
-        self.pub.publish(m)
-
-    def swap(self, path: Path) -> None:
-        if self.swap_client is None or not self.swap_client.wait_for_service(timeout_sec=0.2):
-            self.log.info(f"no swap service; not offering {path}")
-            return
-        fut = self.swap_client.call_async(self.swap_type.Request(path=str(path)))
-        self.rclpy.spin_until_future_complete(self.node, fut, timeout_sec=2.0)
-        r = fut.result()
-        self.log.info(f"swap_policy({path}): {getattr(r, 'success', None)} {getattr(r, 'message', 'timed out')}")
-
-    def close(self) -> None:
-        # A run may end within a second of its first progress: let a subscriber that is still
-        # being discovered match (2 s at most) and acknowledge the latest progress before exit.
-        deadline = time.monotonic() + 2.0
-        while self.pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            self.rclpy.spin_once(self.node, timeout_sec=0.05)
-        from rclpy.duration import Duration
-
-        self.pub.wait_for_all_acked(Duration(seconds=2))
-        self.node.destroy_node()
-        self.rclpy.shutdown()
-
-
-# ----------------------------------------------------------------------------- logging
-
-
-def plot_rewards(csv_path: Path, png_path: Path) -> None:
-    """The four reward terms (mean per step, unweighted) and the total over training, like the paper's figure."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    with open(csv_path) as f:
-        rows = list(csv.DictReader(f))
-    if not rows:
-        return
-    x = np.array([float(r["global_step"]) for r in rows]) / 1e6
-    fig, axes = plt.subplots(1, 5, figsize=(18, 3.2))
-    for ax, term in zip(axes, ["dist", "rot", "handle", "open", "total"]):
-        ax.plot(x, [float(r[f"reward/{term}"]) for r in rows])
-        ax.set_title(f"r_{term}" if term != "total" else "total reward")
-        ax.set_xlabel("env steps (M)")
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(png_path, dpi=110)
-    plt.close(fig)
-
-
-class Logger:
-    """One row per iteration to progress.csv and TensorBoard."""
-
-    def __init__(self, run: Path, resume: bool):
-        from torch.utils.tensorboard import SummaryWriter
-
-        self.csv_path = run / "progress.csv"
-        self.tb = SummaryWriter(str(run / "tb"))
-        self.fields: list[str] | None = None
-        if resume and self.csv_path.exists():
-            with open(self.csv_path) as f:
-                self.fields = next(csv.reader(f), None)
-
-    def write(self, row: dict) -> None:
-        step = int(row["global_step"])
-        for k, v in row.items():
-            if k not in ("iteration", "global_step") and isinstance(v, (int, float)) and not math.isnan(v):
-                self.tb.add_scalar(k, v, step)
-        new = self.fields is None
-        if new:
-            self.fields = list(row.keys())
-        with open(self.csv_path, "w" if new else "a", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=self.fields, extrasaction="ignore")
-            if new:
-                w.writeheader()
-            w.writerow(row)
-
-    def close(self) -> None:
-        self.tb.close()
-
-
 # The ended episodes' statistics the summary reads (the env's info["final_info"] keys).
 EPISODE_FIELDS = ("success", "success_strict", "opened_by_grasp", "completion_time_s", "peak_ee_speed",
                   "peak_joint_speed_ratio", "return", "steps", "drawer_travel_m")
@@ -515,10 +381,13 @@ def episode_summary(eps: list[dict]) -> dict[str, float]:
 
 
 def best_key(window: dict) -> list[float]:
-    """What makes a window of episodes better than another, compared in order: success rate, fraction of the
-    successes opened by a true grasp, shorter mean completion time (NaN, i.e. no success, counts lowest)."""
+    """What makes a window of episodes better than another, compared in order: strict success rate (a grasp,
+    no reflex), the paper's success rate, fraction of the successes opened by a true grasp, shorter mean
+    completion time (NaN, i.e. no success, counts lowest)."""
     grasp, t = window["episode/grasp_fraction"], window["episode/completion_time_s"]
+    strict = window.get("episode/success_strict_rate", math.nan)
     return [
+        -1.0 if math.isnan(strict) else strict,
         window["episode/success_rate"],
         -1.0 if math.isnan(grasp) else grasp,
         -math.inf if math.isnan(t) else -t,
@@ -558,7 +427,8 @@ class Rollout:
 
         self.args = args
         self.env = PandaDrawerVectorEnv(num_envs, seed=seed, faults=args.faults, reward=args.reward,
-                                        task=args.task or None, autoreset_mode=AutoresetMode.SAME_STEP)
+                                        task=args.task or None, autoreset_mode=AutoresetMode.SAME_STEP,
+                                        action_interface=args.action_interface)
         self.info = self.env.task_info
         self.seed = seed
         self.obs = self.priv = None
@@ -701,6 +571,9 @@ def train(args: Args) -> dict:
         state = ck["state"]
         torch.set_rng_state(ck["torch_rng"])
     state.setdefault("command", command_line(args))
+    # The code this run trains with is the tree at its start: taken now, not at export (a tree edited
+    # while it trained would stamp a commit it did not run). A resumed run keeps its first commit.
+    state.setdefault("git_commit", git_commit())
     for g in optimizer.param_groups:
         g["lr"] = state["lr"]
     (run / "args.json").write_text(json.dumps(dataclasses.asdict(args), indent=2))
@@ -833,13 +706,15 @@ def train(args: Args) -> dict:
         ws = win["episode/success_rate"]
         n_win = sum(e["env"].size for e in window)
         key = best_key(win)
-        best = state.setdefault("best_key", [state["best_success"], -1.0, -math.inf])  # older checkpoints
+        best = state.setdefault("best_key", [-1.0, state["best_success"], -1.0, -math.inf])  # older checkpoints
+        if len(best) == 3:  # a checkpoint from before the strict rate led the key
+            best = state["best_key"] = [-1.0, *best]
         if n_win >= args.best_window and not math.isnan(ws) and key > best:
             state["best_success"], state["best_key"] = ws, key
             save_checkpoint(best_path, agent, optimizer, ret_scaler, state, args, info)
             if ros is not None:
                 p = run / "best.onnx"
-                export_onnx(agent.actor, p, policy_contract(info, trained_with(args, state)), obs_dim)
+                export_onnx(agent.actor, p, policy_contract(args, info, trained_with(args, state)), obs_dim)
                 ros.swap(p)
         if (iteration + 1) % 5 == 0 or iteration + 1 == iters_total:
             save_checkpoint(run / "checkpoints" / "latest.pt", agent, optimizer, ret_scaler, state, args, info)
@@ -852,6 +727,7 @@ def train(args: Args) -> dict:
                             sps=f"{row['time/sps']:.0f}", kl=f"{row['loss/approx_kl']:.4f}", lr=f"{state['lr']:.1e}")
         elif (iteration + 1) % 10 == 0 or args.smoke:
             print(f"it {iteration + 1} step {state['global_step']} succ {ws:.3f} "
+                  f"strict {win['episode/success_strict_rate']:.3f} "
                   f"grasp {win['episode/grasp_fraction']:.2f} sps {row['time/sps']:.0f} "
                   f"sim {row['time/sim_frac']:.2f} inf {row['time/inference_frac']:.2f} "
                   f"upd {row['time/update_frac']:.2f} wall {state['wall_s']:.0f}s", flush=True)
@@ -861,11 +737,11 @@ def train(args: Args) -> dict:
     if bar is not None:
         bar.close()
     save_checkpoint(run / "checkpoints" / "latest.pt", agent, optimizer, ret_scaler, state, args, info)
-    err = export_onnx(agent.actor, run / "policy.onnx", policy_contract(info, trained_with(args, state)), obs_dim)
+    err = export_onnx(agent.actor, run / "policy.onnx", policy_contract(args, info, trained_with(args, state)), obs_dim)
     if best_path.exists():
         best = build_agent_from_checkpoint(torch.load(best_path, weights_only=False))
         best_state = torch.load(best_path, weights_only=False)["state"]
-        export_onnx(best.actor, run / "best.onnx", policy_contract(info, trained_with(args, best_state)), obs_dim)
+        export_onnx(best.actor, run / "best.onnx", policy_contract(args, info, trained_with(args, best_state)), obs_dim)
     plot_rewards(logger.csv_path, run / "rewards.png")
     logger.close()
     if ros is not None:
@@ -880,14 +756,15 @@ def export_checkpoint(ckpt_path: str, onnx_path: str) -> float:
     ck = torch.load(ckpt_path, weights_only=False)
     agent = build_agent_from_checkpoint(ck)
     args = Args(**{k: v for k, v in ck["args"].items() if k in {f.name for f in dataclasses.fields(Args)}})
-    meta = policy_contract(ck["info"], trained_with(args, ck["state"]))
+    meta = policy_contract(args, ck["info"], trained_with(args, ck["state"]))
     return export_onnx(agent.actor, Path(onnx_path), meta, ck["info"]["obs_dim"])
 
 
 def trained_with(args: Args, state: dict) -> dict:
-    return {"reward": args.reward, "faults": args.faults, "env_steps": int(state["global_step"]),
+    return {"reward": args.reward, "faults": args.faults, "action_interface": args.action_interface,
+            "env_steps": int(state["global_step"]),
             "iterations": int(state["iteration"]), "seed": args.seed, "num_envs": args.num_envs,
-            "git_commit": git_commit(), "wall_s": round(float(state["wall_s"]), 1),
+            "git_commit": state.get("git_commit") or git_commit(), "wall_s": round(float(state["wall_s"]), 1),
             "command": state.get("command") or command_line(args)}
 
 
@@ -896,7 +773,8 @@ def command_line(args: Args) -> str:
     parts = ["python", "training/ppo.py"]
     for f in dataclasses.fields(Args):
         v = getattr(args, f.name)
-        if v != f.default and f.name not in ("resume", "run_dir"):
+        same = v == f.default or (isinstance(v, float) and math.isnan(v) and math.isnan(f.default))
+        if not same and f.name not in ("resume", "run_dir"):
             flag = "--" + f.name.replace("_", "-")
             parts += [flag] if v is True else [f"--no-{flag[2:]}"] if v is False else [flag, str(v)]
     return " ".join(parts)

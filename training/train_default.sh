@@ -1,30 +1,43 @@
 #!/usr/bin/env bash
-# Trains the shipped default policy from scratch, as policies/default.json
-# records it: three PPO stages, each starting from the previous stage's
-# checkpoint (paper reward to learn to reach and open; then the grasp reward
-# variant, first without and then with its drawer-speed terms), then exports
-# and evaluates the result.
+# Trains the shipped default policy from scratch in one PPO run, bounded by
+# env steps (not wall clock) and seeded, then evaluates it:
 #
-#     training/train_default.sh            # ~37 min of wall clock on the 2-core dev box
-#     SEED=2 training/train_default.sh     # another seed
+#     training/train_default.sh                 # from a clean commit
+#     SEED=2 training/train_default.sh          # another seed
+#     STEPS=200000 ALLOW_DIRTY=1 training/train_default.sh   # a short try on a dirty tree
 #
-# Writes training/runs/{paper,grasp3_ft,grasp4_ft}_s$SEED/; the policy is
-# training/runs/grasp4_ft_s$SEED/policy.onnx. Stage 2 of the shipped run was
-# stopped by SIGTERM after 933 s; --max-minutes 16 here stands for that.
-# Time-limited stages (--max-minutes) repeat exactly only on a machine of
-# the same speed; --total-timesteps bounds make them repeat anywhere.
+# The policy is a residual one (docs/policy.md): each control step the
+# fault-blind-at-start, self-detecting `ik-fault-aware` IK controller
+# proposes the joint targets, and the network corrects them by at most
+# 0.05 rad per arm joint and 5 mm per finger. It trains with a fault drawn
+# per episode over all 7 arm joints, the four fault models and every
+# schedule (the paper's four, first_half and onset) or none; the actor never
+# sees the fault, the critic does. Exploration on the arm starts small
+# (--init-log-std -4: 0.9 mrad of noise on its targets), since a few
+# millimetres of hand jitter while holding the bar already push it past the
+# Panda's 40 N collision threshold; on the fingers it is larger (-1.5: 1 mm),
+# which costs no episode. With so small a spread a KL of 0.008 per update
+# (the default target) moves the mean by ~0.1 sigma and the learning rate
+# collapsed to 3e-5 in a first try, so the KL target here is 0.03.
+#
+# Writes training/runs/default_s$SEED/. `training/ship_policy.py` copies its
+# best.onnx to policies/default.onnx with the metadata JSON (refused from a
+# dirty tree).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-.venv/bin/python}
 SEED=${SEED:-1}
+STEPS=${STEPS:-4915200}
 RUNS=training/runs
 
-"$PY" training/ppo.py --exp-name "paper_s$SEED" --faults paper --reward paper --seed "$SEED" \
-  --total-timesteps 614400 --max-minutes 0 --no-progress-bar
-"$PY" training/ppo.py --exp-name "grasp3_ft_s$SEED" --faults paper --reward grasp --seed "$SEED" \
-  --init-from "$RUNS/paper_s$SEED/checkpoints/best.pt" --torch-threads 1 --max-minutes 16 --no-progress-bar \
-  --task assets/task_grasp_no_pull_terms.yaml
-"$PY" training/ppo.py --exp-name "grasp4_ft_s$SEED" --faults paper --reward grasp --seed "$SEED" \
-  --init-from "$RUNS/grasp3_ft_s$SEED/checkpoints/latest.pt" --torch-threads 1 --max-minutes 17 --no-progress-bar
-cargo build --release -p ftc-cli --bin ftc
-target/release/ftc eval --controller "$RUNS/grasp4_ft_s$SEED/policy.onnx" --scenarios paper --episodes 100 --seed 0
+if [[ -n "$(git status --porcelain)" && "${ALLOW_DIRTY:-0}" != 1 ]]; then
+  echo "train_default.sh: the tree has uncommitted changes; a shipped policy comes from a clean commit" >&2
+  echo "  (ALLOW_DIRTY=1 trains anyway; ship_policy.py will refuse the result)" >&2
+  exit 2
+fi
+
+"$PY" training/ppo.py --exp-name "default_s$SEED" --seed "$SEED" \
+  --faults all --reward grasp --action-interface residual:ik-fault-aware:0.05:0.005 \
+  --init-log-std -4 --init-log-std-fingers -1.5 --kl-target 0.03 --total-timesteps "$STEPS" --max-minutes 0 --no-progress-bar
+cargo build --release --workspace --bins   # the workspace build (shared with the tests), not -p: its features differ
+target/release/ftc eval --controller "$RUNS/default_s$SEED/best.onnx" --scenarios all --episodes 100 --seed 0

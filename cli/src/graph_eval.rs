@@ -17,10 +17,10 @@ use std::{path::Path, sync::Arc, time::Instant};
 
 use anyhow::{bail, Context as _, Result};
 use ftc_core::{config::TaskConfig, eval::SuccessSummary, fault::derive_seed};
-use ftc_nodes::{
-    launch::{self, ControllerChoice, DomainChoice, EpisodeSpec, LaunchOptions, Outcome, Stepping},
-    ShutdownFlag,
+use ftc_launch::{
+    self as launch, ControllerChoice, DomainChoice, EpisodeSpec, LaunchOptions, Outcome, Stepping,
 };
+use ftc_ros::ShutdownFlag;
 use serde::Serialize;
 
 use crate::report::{eval_json, write, EvalArgs};
@@ -48,12 +48,14 @@ pub struct GraphRow {
     pub outcomes: Vec<GraphEpisode>,
 }
 
-/// Runs `ftc eval --graph` with the options `a`: `scenarios` are the
+/// Runs `ftc eval --graph` with the options `a` on the task `cfg` (from the
+/// file `task`, `None`: the shipped one, given to the nodes): `scenarios` are the
 /// scenario names or files as the simulator takes them, `bin_dir` where the
 /// node binaries are. Prints the table (and, with `--compare`, the
 /// agreement with the in-process run).
 pub fn graph_eval(
     cfg: &Arc<TaskConfig>,
+    task: Option<&Path>,
     a: &EvalArgs,
     scenarios: &[String],
     bin_dir: &Path,
@@ -82,6 +84,7 @@ pub fn graph_eval(
     opts.domain = DomainChoice::FromEnv;
     opts.episode_steps = cfg.timing.episode_steps;
     opts.live_status = false;
+    opts.task = task.map(Path::to_path_buf);
     opts.next_episodes = specs[1..].to_vec();
     let shutdown = ShutdownFlag::install()?;
     let started = Instant::now();

@@ -17,10 +17,10 @@ use ftc_core::config::TaskConfig;
 use ftc_core::controller::{run_episode, Controller, IkBaseline, IkBaselineConfig, IkMode};
 use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::fault::Scenario;
-use ftc_nodes::launch::{
-    self, ControllerChoice, DomainChoice, LaunchOptions, LaunchReport, Outcome, Stepping,
+use ftc_launch::{
+    self as launch, ControllerChoice, DomainChoice, LaunchOptions, LaunchReport, Outcome, Stepping,
 };
-use ftc_nodes::ShutdownFlag;
+use ftc_ros::ShutdownFlag;
 
 #[derive(Parser)]
 #[command(
@@ -138,6 +138,12 @@ enum Command {
         /// status, the drawer state and the active policy.
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Keep the nodes up after the episode, until Ctrl-C: a graph to
+        /// inspect with the ros2 CLI, RViz2 or rclpy. Start more episodes with
+        /// `ros2 service call /panda_sim/reset_episode ftc_interfaces/srv/ResetEpisode
+        /// "{seed: 3, scenario: permanent}"`; the live line follows each.
+        #[arg(long)]
+        keep_running: bool,
     },
     /// The paper's finding over the ROS 2 graph, in four acts (each a
     /// lockstep `launch` on its own domain): the paper's IK opens the
@@ -342,8 +348,8 @@ fn run() -> Result<ExitCode> {
             if a.fault_joint.is_some() || a.fault_model.is_some() || a.csv.is_some() {
                 bail!("--graph runs the scenarios as the simulator loads them: no --fault-joint, --fault-model or --csv (use scenario files)");
             }
-            if cli.task.is_some() {
-                bail!("--task is not supported with --graph: the nodes run the shipped task");
+            if a.perturb.is_some() {
+                bail!("--perturb runs in-process only: the simulator node runs the task as its file declares it");
             }
             let names: Vec<String> = if let Some(set) = ftc_core::fault::scenario_set(&a.scenarios)
             {
@@ -355,7 +361,7 @@ fn run() -> Result<ExitCode> {
                     .collect::<Result<_>>()?
             };
             let bin_dir = node_bin_dir(a.bin_dir.clone())?;
-            graph_eval::graph_eval(&cfg, &a, &names, &bin_dir)?;
+            graph_eval::graph_eval(&cfg, cli.task.as_deref(), &a, &names, &bin_dir)?;
         }
         Command::Eval(a) => report::eval_command(&cfg, a)?,
         Command::Report(mut a) => {
@@ -419,10 +425,8 @@ fn run() -> Result<ExitCode> {
             bin_dir,
             log_dir,
             record,
+            keep_running,
         } => {
-            if cli.task.is_some() {
-                bail!("--task is not supported by launch: the nodes run the shipped task");
-            }
             let controller_choice = ControllerChoice::parse(&controller)?;
             let scenario_param = scenario_for_nodes(&cfg, &scenario)?;
             let bin_dir = node_bin_dir(bin_dir)?;
@@ -434,10 +438,25 @@ fn run() -> Result<ExitCode> {
             opts.episode_steps = cfg.timing.episode_steps;
             opts.log_dir = log_dir;
             opts.record.clone_from(&record);
+            opts.task.clone_from(&cli.task);
+            opts.keep_running = keep_running;
             let shutdown = ShutdownFlag::install()?;
             let report = launch::launch(&opts, &shutdown)?;
             if let Some(bag) = &record {
                 println!("recorded into {} (rosbag2, MCAP)", bag.display());
+            }
+            if keep_running {
+                // Ctrl-C is how a kept graph ends: the episodes it ran are the result.
+                let opened = report
+                    .episodes
+                    .iter()
+                    .filter(|e| matches!(e.outcome, Outcome::Opened { .. }))
+                    .count();
+                println!(
+                    "{controller}: {} episode(s) ended, {opened} opened; the graph ran until Ctrl-C",
+                    report.episodes.len()
+                );
+                return Ok(ExitCode::SUCCESS);
             }
             println!(
                 "{controller} / {scenario} / seed {seed}: {}\n   {}",
@@ -468,10 +487,7 @@ fn run() -> Result<ExitCode> {
             in_process: false,
             bin_dir,
         } => {
-            if cli.task.is_some() {
-                bail!("--task is not supported by the graph demo: the nodes run the shipped task (try --in-process)");
-            }
-            return demo_graph(&cfg, seed, bin_dir);
+            return demo_graph(&cfg, cli.task.as_deref(), seed, bin_dir);
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -491,7 +507,7 @@ const DEMO_ACTS: [(&str, &str, &str); 4] = [
         "permanent",
     ),
     (
-        "3. The shipped PPO policy (policies/default.onnx, trained with faults; the fault stays hidden from it), same fault",
+        "3. The shipped PPO policy (policies/default.onnx: corrections of the fault-aware IK's targets, trained with faults on every joint; the fault stays hidden from it), same fault",
         "policy",
         "permanent",
     ),
@@ -523,7 +539,12 @@ fn success_rule(cfg: &TaskConfig) -> String {
 
 /// `ftc demo`: the four acts ([`DEMO_ACTS`]), each a lockstep launch of the
 /// graph on a domain of its own.
-fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Result<ExitCode> {
+fn demo_graph(
+    cfg: &Arc<TaskConfig>,
+    task: Option<&Path>,
+    seed: u64,
+    bin_dir: Option<PathBuf>,
+) -> Result<ExitCode> {
     let bin_dir = node_bin_dir(bin_dir)?;
     for (_, c, _) in DEMO_ACTS {
         launch::check_binaries(&bin_dir, &ControllerChoice::parse(&demo_controller(c))?).context(
@@ -545,6 +566,7 @@ fn demo_graph(cfg: &Arc<TaskConfig>, seed: u64, bin_dir: Option<PathBuf>) -> Res
         opts.stepping = Stepping::Lockstep;
         opts.domain = DomainChoice::FreeFrom(next_domain);
         opts.episode_steps = cfg.timing.episode_steps;
+        opts.task = task.map(Path::to_path_buf);
         let report = launch::launch(&opts, &shutdown)?;
         next_domain = report.domain_id + 1;
         println!(
@@ -570,11 +592,11 @@ fn demo_verdict(opened: &[bool], seed: u64) -> Result<()> {
     }
     match (opened[1], opened[2]) {
         (false, true) => println!("The paper's finding holds: with panda_joint3 stuck the paper's IK fails, and the PPO policy still opens the drawer."),
-        (false, false) => println!("With panda_joint3 stuck the paper's IK fails, as the paper found; the PPO policy did not open the drawer either with this seed (`ftc episode --controller policies/default.onnx --scenario permanent --seed {seed}` runs the same episode in-process). The shipped policy was trained before the simulator enforced the Franka's limits: it moves faster than a Panda may and stops in a reflex (README, Results)."),
+        (false, false) => println!("With panda_joint3 stuck the paper's IK fails, as the paper found; the PPO policy did not open the drawer either with this seed (`ftc episode --controller policies/default.onnx --scenario permanent --seed {seed}` runs the same episode in-process; README, Results, has its success rates)."),
         (true, _) => println!("Unexpected: the paper's IK opened the drawer with panda_joint3 stuck (the paper found it cannot)."),
     }
     if opened[3] {
-        println!("The fault-aware IK, which looks for the failed joint itself, opens it too.");
+        println!("The fault-aware IK, which looks for the failed joint itself (and is the base the policy corrects), opens it.");
     } else {
         println!("The fault-aware IK did not open it with this seed.");
     }

@@ -10,6 +10,7 @@ use ftc_core::config::TaskConfig;
 use ftc_core::controller::IkBaselineConfig;
 use ftc_core::eval;
 use ftc_core::fault::Scenario;
+use ftc_core::perturb::Perturbation;
 use ftc_core::report::{self, ControllerSpec, ModelChoice};
 use ftc_policy::controllers;
 
@@ -67,6 +68,13 @@ pub struct EvalArgs {
     /// Write the table as Markdown here.
     #[arg(long)]
     pub md: Option<PathBuf>,
+    /// Run in a world that differs from the task: NAME=VALUE,... of
+    /// drawer_friction, drawer_damping, drawer_spring, link_mass,
+    /// model_mass, arm_gains (factors), obs_noise (rad), action_delay
+    /// (control steps). The controller is still checked against the task;
+    /// the results name the perturbation.
+    #[arg(long)]
+    pub perturb: Option<String>,
     /// Run over the ROS 2 graph instead (panda_sim in lockstep and the
     /// controller node as separate processes, every episode on the same
     /// nodes); success and completion time only.
@@ -99,6 +107,7 @@ pub fn eval_json(
         episodes: a.episodes,
         wall_s: secs,
         episodes_per_s: n as f64 / secs,
+        perturbation: a.perturb.as_deref().filter(|p| !p.trim().is_empty()),
         scenarios: rows,
     })?)
 }
@@ -111,11 +120,19 @@ pub fn eval_command(cfg: &Arc<TaskConfig>, a: EvalArgs) -> Result<()> {
         a.fault_joint.as_deref(),
         a.fault_model.as_deref(),
     )?;
+    let perturbation =
+        Perturbation::parse(a.perturb.as_deref().unwrap_or("")).context("--perturb")?;
     let spec = controller_spec(cfg, &a.controller)?;
     let started = Instant::now();
-    let rows = spec.evaluate(cfg, &list, a.episodes, a.seed)?;
+    let rows = spec.evaluate_perturbed(cfg, &list, a.episodes, a.seed, &perturbation)?;
     let secs = started.elapsed().as_secs_f64();
-    let table = eval::to_markdown(&a.controller, &rows);
+    let mut table = eval::to_markdown(&a.controller, &rows);
+    if !perturbation.is_none() {
+        table = format!(
+            "Perturbed world (not the task the controller was made for): {}\n\n{table}",
+            perturbation.text
+        );
+    }
     print!("{table}");
     let n = a.episodes * list.len();
     println!(

@@ -673,6 +673,23 @@ fn env_benches(c: &mut Criterion) {
         b.iter(|| batch.step(black_box(&actions), &mut out).expect("step"))
     });
 
+    // A residual policy's step: the base IK's cycle, the correction, the physics.
+    let mut residual = DrawerEnv::new(Arc::clone(&cfg)).expect("env");
+    residual
+        .set_action_interface(
+            ftc_core::task::ActionInterface::parse("residual:ik-fault-aware:0.05:0.005")
+                .expect("interface"),
+        )
+        .expect("base");
+    residual.reset(SEED);
+    c.bench_function("env_step_residual_ik_fault_aware", |b| {
+        b.iter(|| {
+            if residual.step_action(black_box(&zero)).done {
+                residual.reset(SEED);
+            }
+        })
+    });
+
     let mut s = 0u64;
     c.bench_function("env_reset_in_place", |b| {
         b.iter(|| {

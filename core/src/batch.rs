@@ -9,7 +9,7 @@ use crate::config::TaskConfig;
 use crate::env::{DrawerEnv, FaultPlan};
 use crate::error::{CoreError, Result};
 use crate::fault::{derive_seed, PRIVILEGED_FEATURES};
-use crate::task::{EpisodeStats, RewardTerms, ACTION_DIM, OBS_DIM};
+use crate::task::{ActionInterface, EpisodeStats, RewardTerms, ACTION_DIM, OBS_DIM};
 
 /// Number of reward terms reported per environment and step: dist, rot,
 /// handle, open, bonus, grasp, overspeed, total.
@@ -130,6 +130,21 @@ impl BatchedEnv {
         self.episode.iter_mut().for_each(|k| *k = 0);
         self.pending_reset.iter_mut().for_each(|p| *p = false);
         self.finished.clear();
+    }
+
+    /// Sets every environment's action interface
+    /// ([`DrawerEnv::set_action_interface`]), from the next step on.
+    pub fn set_action_interface(&mut self, interface: ActionInterface) -> Result<()> {
+        self.envs
+            .par_iter_mut()
+            .try_for_each(|e| e.set_action_interface(interface))
+    }
+
+    /// The action interface (every environment's).
+    pub fn action_interface(&self) -> ActionInterface {
+        self.envs
+            .first()
+            .map_or(ActionInterface::Increment, DrawerEnv::action_interface)
     }
 
     /// The autoreset mode (default [`AutoReset::SameStep`]).

@@ -379,6 +379,13 @@ pub struct TaskConfig {
     /// Folder the URDF paths are relative to (the task file's folder).
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// Physics changes of a perturbed world ([`crate::perturb`]); none in a task file.
+    #[serde(skip)]
+    pub world_changes: crate::perturb::WorldChanges,
+    /// Whether this is a perturbed world ([`crate::perturb::Perturbation::apply`]):
+    /// it then has no task version.
+    #[serde(skip)]
+    pub perturbed: bool,
 }
 
 impl TaskConfig {

@@ -8,6 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{CommandFilter, TaskConfig};
+use crate::controller::{ControllerInput, ResidualBase};
 use crate::driver::{
     Actuation, DriveGains, DriverHealth, JointDriver, JointLimits, JointMeasurement,
     SimulatedDriver, StepContext,
@@ -20,8 +21,8 @@ use crate::fault::{
 use crate::motion::{MotionMonitor, RateLimiter, Reflex, ARM_JOINTS};
 use crate::physics::{ContactReport, PandaScene, SceneState, NUM_JOINTS};
 use crate::task::{
-    apply_action, compute_reward, EpisodeStats, ObservationModel, RewardTerms, TaskFrames,
-    ACTION_DIM, OBS_DIM,
+    apply_action, compute_reward, ActionInterface, EpisodeStats, ObservationModel, RewardTerms,
+    TaskFrames, ACTION_DIM, OBS_DIM,
 };
 
 /// A joint whose fault has ended is the fault's until it is back within this
@@ -114,6 +115,9 @@ pub struct DrawerEnv {
     fault_motion: [bool; ARM_JOINTS],
     /// Physics-rate samples of the last control step, when tracing.
     physics_trace: Option<Vec<PhysicsSample>>,
+    /// The classical controller a residual policy's actions correct
+    /// ([`DrawerEnv::set_action_interface`]); `None`: the authors' increments.
+    residual: Option<Box<ResidualBase>>,
 }
 
 impl DrawerEnv {
@@ -176,6 +180,7 @@ impl DrawerEnv {
             reflex: None,
             fault_motion: [false; ARM_JOINTS],
             physics_trace: None,
+            residual: None,
         };
         env.reset(0);
         Ok(env)
@@ -272,6 +277,33 @@ impl DrawerEnv {
         if let Some(t) = &mut self.physics_trace {
             t.clear();
         }
+        if let Some(r) = &mut self.residual {
+            r.reset(&self.state.position);
+        }
+    }
+
+    /// Sets how [`DrawerEnv::step_action`] maps an action onto the targets,
+    /// from the next step on (a residual base starts from the measured
+    /// state). The base's IK settings are the shipped ones.
+    pub fn set_action_interface(&mut self, interface: ActionInterface) -> Result<()> {
+        self.residual = match interface {
+            ActionInterface::Increment => None,
+            ActionInterface::Residual(r) => {
+                let mut base = ResidualBase::shipped(r, Arc::clone(&self.cfg))?;
+                base.reset(&self.state.position);
+                Some(Box::new(base))
+            }
+        };
+        Ok(())
+    }
+
+    /// How actions map onto the targets.
+    pub fn action_interface(&self) -> ActionInterface {
+        self.residual
+            .as_ref()
+            .map_or(ActionInterface::Increment, |r| {
+                ActionInterface::Residual(*r.action())
+            })
     }
 
     /// Records every physics step of each control step (see
@@ -332,9 +364,28 @@ impl DrawerEnv {
     }
 
     /// One control step driven by a policy action (9 values in [-1, 1]),
-    /// mapped onto the joint targets as the authors' environment does.
+    /// mapped onto the joint targets by the action interface: the authors'
+    /// increments, or a correction of the residual base's targets.
     pub fn step_action(&mut self, action: &[f32; ACTION_DIM]) -> StepResult {
-        apply_action(&mut self.targets, action, &self.limits, &self.cfg);
+        let state = self.state;
+        let time_s = self.time();
+        match &mut self.residual {
+            None => {
+                apply_action(&mut self.targets, action, &self.limits, &self.cfg);
+            }
+            Some(base) => {
+                let input = ControllerInput {
+                    step: self.step,
+                    time_s,
+                    position: &state.position,
+                    velocity: &state.velocity,
+                    drawer_position: state.drawer_position,
+                    drawer_velocity: state.drawer_velocity,
+                    oracle_faults: None,
+                };
+                base.targets(&input, action, &self.limits, &self.cfg, &mut self.targets);
+            }
+        }
         self.advance(0)
     }
 

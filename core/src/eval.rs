@@ -9,10 +9,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::config::TaskConfig;
-use crate::controller::{run_episode, Controller};
+use crate::controller::{run_episode, run_episode_perturbed, Controller};
 use crate::env::{DrawerEnv, FaultPlan};
 use crate::error::Result;
 use crate::fault::{derive_seed, FaultModel, Scenario};
+use crate::perturb::Perturbation;
 use crate::task::EpisodeStats;
 
 /// The outcome of one evaluated episode (JSON both ways: a distributed
@@ -330,6 +331,27 @@ pub fn evaluate(
     evaluate_counts(cfg, make, oracle, &plan, seed)
 }
 
+/// [`evaluate`] in the world `perturbation` makes of `cfg`
+/// ([`evaluate_episodes_perturbed`]): the same episodes, seeds and faults.
+pub fn evaluate_perturbed(
+    cfg: &Arc<TaskConfig>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    oracle: bool,
+    scenarios: &[Scenario],
+    episodes: usize,
+    seed: u64,
+    perturbation: &Perturbation,
+) -> Result<Vec<ScenarioResult>> {
+    let ranges: Vec<(&Scenario, Range<usize>)> =
+        scenarios.iter().map(|s| (s, 0..episodes)).collect();
+    let outcomes = evaluate_episodes_perturbed(cfg, make, oracle, &ranges, seed, perturbation)?;
+    Ok(scenarios
+        .iter()
+        .zip(outcomes)
+        .map(|(sc, o)| summarise(sc, o))
+        .collect())
+}
+
 /// [`evaluate`] with its own episode count per scenario: scenario `k` runs
 /// `plan[k].1` episodes, episode `i` reset with `derive_seed(seed, i)` (so
 /// the first episodes of a scenario are the same whatever its count).
@@ -360,6 +382,25 @@ pub fn evaluate_episodes(
     plan: &[(&Scenario, Range<usize>)],
     seed: u64,
 ) -> Result<Vec<Vec<EpisodeOutcome>>> {
+    evaluate_episodes_perturbed(cfg, make, oracle, plan, seed, &Perturbation::none())
+}
+
+/// [`evaluate_episodes`] in the world `perturbation` makes of `cfg`
+/// ([`crate::perturb`]); the controllers were made for `cfg` itself.
+pub fn evaluate_episodes_perturbed(
+    cfg: &Arc<TaskConfig>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    oracle: bool,
+    plan: &[(&Scenario, Range<usize>)],
+    seed: u64,
+    perturbation: &Perturbation,
+) -> Result<Vec<Vec<EpisodeOutcome>>> {
+    let world = if perturbation.is_none() {
+        Arc::clone(cfg)
+    } else {
+        Arc::new(perturbation.apply(cfg))
+    };
+    let cfg = &world;
     let jobs: Vec<(usize, usize)> = plan
         .iter()
         .enumerate()
@@ -384,7 +425,12 @@ pub fn evaluate_episodes(
                 env.set_fault_plan(FaultPlan::Scenario(plan[k].0.clone()));
                 let s = derive_seed(seed, i as u64);
                 env.reset(s);
-                let stats = run_episode(env, controller.as_mut(), oracle);
+                let stats = if perturbation.is_none() {
+                    run_episode(env, controller.as_mut(), oracle)
+                } else {
+                    let mut p = perturbation.episode(s);
+                    run_episode_perturbed(env, controller.as_mut(), oracle, &mut p)
+                };
                 Ok(EpisodeOutcome::from_stats(
                     s,
                     &stats,
@@ -418,6 +464,9 @@ pub struct EvalDocument<'a, R: Serialize> {
     pub wall_s: f64,
     /// Episodes per second of wall time.
     pub episodes_per_s: f64,
+    /// The perturbation of the world the episodes ran in (`--perturb`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<&'a str>,
     /// The rows.
     pub scenarios: &'a R,
 }

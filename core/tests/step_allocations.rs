@@ -148,3 +148,47 @@ fn rapier_allocations_per_step_stay_counted() {
     assert!(per_free <= 10.0, "{per_free} allocations per step");
     assert!(per_grasp <= 10.0, "{per_grasp} allocations per step");
 }
+
+/// A residual policy's base cycle (the IK's update and the correction) in
+/// the control path allocates nothing, fault detection included, and
+/// neither does its reset.
+#[test]
+fn the_residual_base_allocates_nothing_per_cycle() {
+    use ftc_core::controller::ResidualBase;
+    use ftc_core::task::{ActionInterface, ACTION_DIM};
+
+    let mut env = DrawerEnv::shipped().unwrap();
+    env.reset(2);
+    let cfg = Arc::clone(env.config());
+    let ActionInterface::Residual(r) =
+        ActionInterface::parse("residual:ik-fault-aware:0.05:0.005").unwrap()
+    else {
+        unreachable!()
+    };
+    let mut base = ResidualBase::shipped(r, Arc::clone(&cfg)).unwrap();
+    // A hot swap resets the new policy's base on the control thread.
+    let start = env.state().position;
+    let on_reset = allocations(|| base.reset(&start));
+    assert_eq!(on_reset, 0, "the base's reset allocated {on_reset} times");
+    let limits = *env.limits();
+    let action = [0.1f32; ACTION_DIM];
+    let mut total = 0;
+    for _ in 0..200 {
+        let st = *env.state();
+        let input = ControllerInput {
+            step: env.step_index(),
+            time_s: env.time(),
+            position: &st.position,
+            velocity: &st.velocity,
+            drawer_position: st.drawer_position,
+            drawer_velocity: st.drawer_velocity,
+            oracle_faults: None,
+        };
+        let mut out = [0.0; NUM_JOINTS];
+        total += allocations(|| {
+            base.targets(&input, &action, &limits, &cfg, &mut out);
+        });
+        env.step_targets(&out).unwrap();
+    }
+    assert_eq!(total, 0, "{total} allocations in 200 residual base cycles");
+}

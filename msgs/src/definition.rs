@@ -90,6 +90,31 @@ definitions![
         "../definitions/diagnostic_msgs/msg/DiagnosticArray.msg"
     ),
     (
+        "geometry_msgs",
+        "Vector3",
+        "../definitions/geometry_msgs/msg/Vector3.msg"
+    ),
+    (
+        "geometry_msgs",
+        "Quaternion",
+        "../definitions/geometry_msgs/msg/Quaternion.msg"
+    ),
+    (
+        "geometry_msgs",
+        "Transform",
+        "../definitions/geometry_msgs/msg/Transform.msg"
+    ),
+    (
+        "geometry_msgs",
+        "TransformStamped",
+        "../definitions/geometry_msgs/msg/TransformStamped.msg"
+    ),
+    (
+        "tf2_msgs",
+        "TFMessage",
+        "../definitions/tf2_msgs/msg/TFMessage.msg"
+    ),
+    (
         "rosgraph_msgs",
         "Clock",
         "../definitions/rosgraph_msgs/msg/Clock.msg"

@@ -59,7 +59,8 @@ pub struct EpisodeStatus {
     pub seed: u64,
     /// [`EpisodeStatus::REALTIME`] or [`EpisodeStatus::LOCKSTEP`].
     pub stepping_mode: String,
-    /// Whether the command watchdog holds the arm at its last targets.
+    /// Whether the command watchdog holds the arm where it is (every joint
+    /// at its current position; no fresh command in time).
     pub held_by_watchdog: bool,
     /// Every configured fault, with whether it acts at this step.
     pub faults: Vec<FaultStatus>,

@@ -34,11 +34,13 @@ pub mod builtin_interfaces;
 pub mod definition;
 pub mod diagnostic_msgs;
 pub mod ftc_interfaces;
+pub mod geometry_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;
+pub mod tf2_msgs;
 
 /// The name of a ROS interface type: its package and its name, e.g.
 /// `sensor_msgs` / `JointState`.

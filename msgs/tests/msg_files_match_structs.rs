@@ -398,6 +398,13 @@ fn standard_types_match_the_installed_files() {
         ),
         check_message::<diagnostic_msgs::DiagnosticArray>(&files, &[]),
         check_message::<ftc_msgs::rosgraph_msgs::Clock>(&files, &[]),
+        check_message::<ftc_msgs::geometry_msgs::Vector3>(&files, &[]),
+        check_message::<ftc_msgs::geometry_msgs::Quaternion>(&files, &[]),
+        check_message::<ftc_msgs::geometry_msgs::Transform>(&files, &[]),
+        check_message::<ftc_msgs::geometry_msgs::TransformStamped>(&files, &[]),
+        // tf2_msgs is not among the wheels: the package msgs/tf2_msgs, built
+        // into the venv by scripts/build-interfaces.sh.
+        check_message::<ftc_msgs::tf2_msgs::TFMessage>(&files, &[]),
         check_service::<std_srvs::Trigger>(&files, &[]),
         check_service::<std_srvs::SetBool>(&files, &[]),
     ];

@@ -27,6 +27,8 @@ use anyhow::{bail, Context as _};
 use ftc_nodes::{
     control::JOINTS,
     faults::{inject_fault_response, parse_inject_fault},
+};
+use ftc_ros::{
     msgs::{
         ftc_interfaces::{EpisodeStatus, InjectFault},
         sensor_msgs::JointState,
@@ -38,8 +40,8 @@ use ftc_nodes::{
 };
 
 fn main() -> anyhow::Result<()> {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let (own_args, ros_args) = RosArgs::from_process()?;
+    let (own_args, ros_args) = RosArgs::from_process("talker_service")?;
+    ftc_ros::init_logging(&ros_args, "warn");
     if own_args.len() > 1 {
         bail!(
             "unexpected arguments {:?}; use --ros-args -p NAME:=VALUE",
@@ -59,7 +61,7 @@ fn main() -> anyhow::Result<()> {
             .describe("a read-only value, for tests"),
     ])?;
     let (options, params) = table.install(
-        ftc_nodes::ros2_client::NodeOptions::new(),
+        ftc_ros::ros2_client::NodeOptions::new(),
         &ros_args.parameters,
     )?;
     let mut node = RosNode::from_env("/", "talker_service", &ros_args, options)

@@ -9,9 +9,10 @@
 use std::path::{Path, PathBuf};
 
 use ftc_core::config::TaskConfig;
+use ftc_core::controller::{ik_config_version, IkBaselineConfig};
 use ftc_core::driver::JointLimits;
 use ftc_core::physics::NUM_JOINTS;
-use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use ftc_core::task::{ActionInterface, ACTION_DIM, OBS_DIM};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PolicyError, Result};
@@ -19,25 +20,30 @@ use crate::error::{PolicyError, Result};
 /// The contract version this crate reads (`contract_version` in the metadata).
 pub const CONTRACT_VERSION: &str = "ftc-policy/1";
 
-/// The observation terms of ftc-core's 23-value observation, in order, with
-/// their sizes (the names are the trainer's `obs_layout` term names).
-pub const OBS_TERMS: [(&str, usize); 5] = [
-    ("joint_pos", NUM_JOINTS),
-    ("joint_vel", NUM_JOINTS),
-    ("to_target", 3),
-    ("drawer_pos", 1),
-    ("drawer_vel", 1),
-];
+/// The observation terms of ftc-core's observation, in order, with their
+/// offsets and sizes: [`ftc_core::task::OBS_TERMS`], the one layout.
+pub use ftc_core::task::OBS_TERMS;
 
-const _: () = {
-    let mut n = 0;
-    let mut i = 0;
-    while i < OBS_TERMS.len() {
-        n += OBS_TERMS[i].1;
-        i += 1;
+/// How the trainer maps an action onto the joint targets (the contract's
+/// `action_mapping`, in words) with the `increment` interface.
+pub const ACTION_MAPPING: &str =
+    "target += speed_scale * control_period_s * clamp(a, -clip, clip) * action_scale";
+
+/// The contract's `action_mapping` with the `residual` interface.
+pub const RESIDUAL_ACTION_MAPPING: &str =
+    "target = base_target + residual_scale * clamp(a, -clip, clip) (arm rad, fingers m)";
+
+/// The `action_mapping` text of `interface`.
+pub fn action_mapping(interface: &ActionInterface) -> &'static str {
+    match interface {
+        ActionInterface::Increment => ACTION_MAPPING,
+        ActionInterface::Residual(_) => RESIDUAL_ACTION_MAPPING,
     }
-    assert!(n == OBS_DIM, "OBS_TERMS must cover the observation");
-};
+}
+
+/// What the trainer bakes into the graph in front of the actor (the
+/// contract's `obs_normalization`, in words).
+pub const OBS_NORMALIZATION: &str = "baked into the graph (running mean/std, clipped)";
 
 /// The version of the task file at `path` ([`ftc_core::task::task_version`]:
 /// the parsed task config and both URDFs, so comments do not count), as the
@@ -57,13 +63,13 @@ pub struct ObsTerm {
     #[serde(default)]
     pub scale: serde_json::Value,
     /// Lower joint limits used for the scaling (`joint_pos` only).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lower: Option<Vec<f64>>,
     /// Upper joint limits used for the scaling (`joint_pos` only).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub upper: Option<Vec<f64>>,
     /// What the values mean, in words.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub meaning: Option<String>,
 }
 
@@ -101,10 +107,111 @@ pub struct PolicyContract {
     pub action_clip: Option<f64>,
     /// `speed_scales` (one per joint), when stated.
     pub speed_scales: Option<Vec<f64>>,
+    /// `action_interface` (absent: `increment`, the interface of every
+    /// policy written before it was stated).
+    pub action_interface: ActionInterface,
+    /// `residual_base_config`: the version of the IK settings a residual
+    /// policy's base ran with ([`ik_config_version`]).
+    pub residual_base_config: Option<String>,
     /// `trained_with`: how it was trained (reward, faults, steps, seed, ...); not checked.
     pub trained_with: serde_json::Value,
     /// Every metadata entry as stored, the keys above included.
     pub raw: Vec<(String, String)>,
+}
+
+/// The observation layout of task `cfg` as a policy's contract states it:
+/// the terms of [`OBS_TERMS`], each with its scale, the joint limits
+/// (`limits`) the positions are scaled over, and what the others mean.
+pub fn obs_layout(cfg: &TaskConfig, limits: &[JointLimits; NUM_JOINTS]) -> ObsLayout {
+    let terms = OBS_TERMS
+        .iter()
+        .map(|t| {
+            let (scale, meaning) = match t.name {
+                "joint_pos" => (serde_json::json!("2*(q-lower)/(upper-lower)-1"), None),
+                "joint_vel" => (serde_json::json!(cfg.observation.velocity_scale), None),
+                "to_target" => (
+                    serde_json::json!(1.0),
+                    Some("drawer grasp point - robot grasp point, world frame, m"),
+                ),
+                "drawer_pos" => (serde_json::json!(1.0), Some("drawer joint position, m")),
+                "drawer_vel" => (serde_json::json!(1.0), Some("drawer joint velocity, m/s")),
+                other => unreachable!("observation term {other} has no contract entry"),
+            };
+            let joint_pos = t.name == "joint_pos";
+            ObsTerm {
+                name: t.name.to_owned(),
+                size: t.size,
+                scale,
+                lower: joint_pos.then(|| limits.iter().map(|l| l.lower).collect()),
+                upper: joint_pos.then(|| limits.iter().map(|l| l.upper).collect()),
+                meaning: meaning.map(str::to_owned),
+            }
+        })
+        .collect();
+    ObsLayout {
+        clip: cfg.observation.clip,
+        terms,
+    }
+}
+
+/// The contract a trainer writes into the `metadata_props` of a policy it
+/// exports for task `cfg` (task file version `task_version`, robot joint
+/// `limits`), with `trained_with` (how it was trained: a JSON object) as
+/// given. Every value is a string; [`PolicyContract::from_metadata`] reads
+/// them back and [`PolicyContract::check_against`] accepts them for this task.
+pub fn contract_metadata(
+    cfg: &TaskConfig,
+    limits: &[JointLimits; NUM_JOINTS],
+    task_version: &str,
+    interface: &ActionInterface,
+    trained_with: &serde_json::Value,
+) -> Result<Vec<(String, String)>> {
+    let a = &cfg.action;
+    let n_arm = cfg.robot.arm_joints.len();
+    let speed: Vec<f64> = (0..NUM_JOINTS)
+        .map(|i| {
+            if i < n_arm {
+                a.arm_speed_scale
+            } else {
+                a.finger_speed_scale
+            }
+        })
+        .collect();
+    let mut entries = vec![
+        ("contract_version", CONTRACT_VERSION.to_owned()),
+        ("task_version", task_version.to_owned()),
+        ("obs_dim", OBS_DIM.to_string()),
+        ("action_dim", ACTION_DIM.to_string()),
+        ("joint_names", json_text(&cfg.joint_names().to_vec())),
+        ("obs_layout", json_text(&obs_layout(cfg, limits))),
+        ("obs_normalization", OBS_NORMALIZATION.to_owned()),
+        ("action_scale", float_text(a.action_scale)),
+        ("action_clip", float_text(a.clip)),
+        ("speed_scales", json_text(&speed)),
+        ("action_mapping", action_mapping(interface).to_owned()),
+        ("action_interface", interface.spec()),
+        ("control_period_s", float_text(cfg.timing.control_dt_s())),
+        ("trained_with", trained_with.to_string()),
+    ];
+    if let ActionInterface::Residual(_) = interface {
+        let ik = IkBaselineConfig::shipped()?;
+        entries.push(("residual_base_config", ik_config_version(&ik)));
+    }
+    Ok(entries
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v))
+        .collect())
+}
+
+/// A float as the shortest text that reads back exactly, with a `.0` on
+/// whole numbers (as Python's `repr`, which the trainer used to write).
+fn float_text(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// A contract value as JSON text.
+fn json_text<T: Serialize>(value: &T) -> String {
+    serde_json::to_string(value).expect("contract values serialise")
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -177,6 +284,26 @@ impl PolicyContract {
         let speed_scales: Option<Vec<f64>> = opt("speed_scales")
             .map(|v| json("speed_scales", v, &bad))
             .transpose()?;
+        let action_interface = match opt("action_interface") {
+            None => ActionInterface::Increment,
+            Some(v) => {
+                ActionInterface::parse(v).map_err(|e| bad("action_interface", v, e.to_string()))?
+            }
+        };
+        let residual_base_config = opt("residual_base_config").map(str::to_owned);
+        if matches!(action_interface, ActionInterface::Residual(_))
+            && residual_base_config.is_none()
+        {
+            return Err(PolicyError::MissingMetadata {
+                path: file.to_path_buf(),
+                key: "residual_base_config",
+                present: raw
+                    .iter()
+                    .map(|(k, _)| k.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
         Ok(Self {
             file: file.to_path_buf(),
             contract_version: get("contract_version")?.to_string(),
@@ -191,6 +318,8 @@ impl PolicyContract {
                 .map(|v| float_of("action_clip", v))
                 .transpose()?,
             speed_scales,
+            action_interface,
+            residual_base_config,
             trained_with: json("trained_with", get("trained_with")?, &bad)?,
             raw,
         })
@@ -294,7 +423,25 @@ impl PolicyContract {
                 });
             }
         }
+        self.check_residual_base()?;
         self.check_layout(cfg)
+    }
+
+    /// A residual policy's base must run with the IK settings it was
+    /// trained with: they are not in the task version.
+    fn check_residual_base(&self) -> Result<()> {
+        let Some(policy) = &self.residual_base_config else {
+            return Ok(());
+        };
+        let here = ik_config_version(&IkBaselineConfig::shipped()?);
+        if *policy != here {
+            return Err(PolicyError::ResidualBaseConfig {
+                path: self.file.clone(),
+                policy: policy.clone(),
+                here,
+            });
+        }
+        Ok(())
     }
 
     fn check_layout(&self, cfg: &TaskConfig) -> Result<()> {
@@ -319,7 +466,7 @@ impl PolicyContract {
                 .join(", ")
         };
         let policy_terms = names(&mut l.terms.iter().map(|t| (t.name.as_str(), t.size)));
-        let task_terms = names(&mut OBS_TERMS.iter().copied());
+        let task_terms = names(&mut OBS_TERMS.iter().map(|t| (t.name, t.size)));
         if policy_terms != task_terms {
             return Err(mismatch("terms".into(), policy_terms, task_terms));
         }
@@ -388,41 +535,87 @@ impl PolicyContract {
 mod tests {
     use super::*;
 
-    /// The metadata `training/ppo.py` writes for the shipped task.
+    /// The metadata a trainer writes for the shipped task ([`contract_metadata`],
+    /// which `training/ppo.py` gets through the binding).
     pub(crate) fn good_entries(cfg: &TaskConfig, version: &str) -> Vec<(String, String)> {
-        let names: Vec<&str> = cfg.joint_names().to_vec();
-        let layout = serde_json::json!({
-            "clip": cfg.observation.clip,
-            "terms": [
-                {"name": "joint_pos", "size": 9, "scale": "2*(q-lower)/(upper-lower)-1"},
-                {"name": "joint_vel", "size": 9, "scale": cfg.observation.velocity_scale},
-                {"name": "to_target", "size": 3, "scale": 1.0},
-                {"name": "drawer_pos", "size": 1, "scale": 1.0},
-                {"name": "drawer_vel", "size": 1, "scale": 1.0},
-            ]
-        });
-        vec![
-            ("contract_version".into(), CONTRACT_VERSION.into()),
-            ("task_version".into(), version.into()),
-            ("obs_dim".into(), "23".into()),
-            ("action_dim".into(), "9".into()),
-            ("joint_names".into(), serde_json::to_string(&names).unwrap()),
-            ("obs_layout".into(), layout.to_string()),
-            (
-                "action_scale".into(),
-                format!("{:?}", cfg.action.action_scale),
-            ),
-            ("action_clip".into(), format!("{:?}", cfg.action.clip)),
-            (
-                "speed_scales".into(),
-                serde_json::to_string(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.1, 0.1]).unwrap(),
-            ),
-            (
-                "control_period_s".into(),
-                format!("{:?}", cfg.timing.control_dt_s()),
-            ),
-            ("trained_with".into(), r#"{"seed": 1}"#.into()),
-        ]
+        let limits = *ftc_core::task::ObservationModel::new(cfg).unwrap().limits();
+        contract_metadata(
+            cfg,
+            &limits,
+            version,
+            &ActionInterface::Increment,
+            &serde_json::json!({"seed": 1}),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_residual_contract_names_its_base_and_refuses_other_ik_settings() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let limits = *ftc_core::task::ObservationModel::new(&cfg)
+            .unwrap()
+            .limits();
+        let interface = ActionInterface::parse("residual:ik-fault-aware:0.1:0.01").unwrap();
+        let meta =
+            contract_metadata(&cfg, &limits, "task-v", &interface, &serde_json::json!({})).unwrap();
+        let c = PolicyContract::from_metadata(Path::new("p.onnx"), meta.clone()).unwrap();
+        assert_eq!(c.action_interface, interface);
+        assert_eq!(c.get("action_mapping"), Some(RESIDUAL_ACTION_MAPPING));
+        c.check_against(&cfg, "task-v").unwrap();
+        let e = check(with(&meta, "residual_base_config", "ik-config-fnv1a64:0")).unwrap_err();
+        assert!(matches!(e, PolicyError::ResidualBaseConfig { .. }), "{e}");
+        let without: Vec<_> = meta
+            .iter()
+            .filter(|(k, _)| k != "residual_base_config")
+            .cloned()
+            .collect();
+        let e = PolicyContract::from_metadata(Path::new("p.onnx"), without).unwrap_err();
+        assert!(e.to_string().contains("residual_base_config"), "{e}");
+        // A policy written before the key existed is an increment policy.
+        let old: Vec<_> = good_entries(&cfg, "task-v")
+            .into_iter()
+            .filter(|(k, _)| k != "action_interface")
+            .collect();
+        let c = PolicyContract::from_metadata(Path::new("p.onnx"), old).unwrap();
+        assert_eq!(c.action_interface, ActionInterface::Increment);
+    }
+
+    #[test]
+    fn the_written_layout_is_the_cores_with_its_scales_and_limits() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let limits = *ftc_core::task::ObservationModel::new(&cfg)
+            .unwrap()
+            .limits();
+        let layout = obs_layout(&cfg, &limits);
+        let terms: Vec<(&str, usize)> = layout
+            .terms
+            .iter()
+            .map(|t| (t.name.as_str(), t.size))
+            .collect();
+        let core: Vec<(&str, usize)> = OBS_TERMS.iter().map(|t| (t.name, t.size)).collect();
+        assert_eq!(terms, core);
+        assert_eq!(layout.terms[0].lower.as_ref().unwrap()[3], limits[3].lower);
+        assert_eq!(
+            layout.terms[1].scale.as_f64(),
+            Some(cfg.observation.velocity_scale)
+        );
+        let meta = contract_metadata(
+            &cfg,
+            &limits,
+            "task-v",
+            &ActionInterface::Increment,
+            &serde_json::json!({}),
+        )
+        .unwrap();
+        let get = |k: &str| meta.iter().find(|(key, _)| key == k).unwrap().1.clone();
+        assert_eq!(get("contract_version"), CONTRACT_VERSION);
+        assert_eq!(get("obs_dim"), "23");
+        assert_eq!(
+            get("control_period_s").parse::<f64>().unwrap(),
+            cfg.timing.control_dt_s()
+        );
+        let c = PolicyContract::from_metadata(Path::new("p.onnx"), meta).unwrap();
+        c.check_joint_limits(&cfg.joint_names(), &limits).unwrap();
     }
 
     fn with(entries: &[(String, String)], key: &str, value: &str) -> Vec<(String, String)> {

@@ -6,6 +6,9 @@
 //! ([`apply_action`]: `target += speed_scale · dt · a · action_scale`,
 //! clamped to the joint limits) on the controller's own targets, which it
 //! writes out. The targets start at the measured configuration on `reset`.
+//! A residual policy (`action_interface` `residual:<ik mode>:…` in its
+//! contract) wraps that IK controller instead ([`ResidualBase`]): each step
+//! the base's targets, corrected by the action.
 //!
 //! A refused step (a non-finite measurement, a non-finite action, an
 //! inference error) holds the targets where they were and is counted.
@@ -13,9 +16,9 @@
 use std::sync::Arc;
 
 use ftc_core::config::TaskConfig;
-use ftc_core::controller::{Controller, ControllerInput};
+use ftc_core::controller::{Controller, ControllerInput, ResidualBase};
 use ftc_core::physics::{SceneState, NUM_JOINTS};
-use ftc_core::task::{apply_action, ObservationModel, ACTION_DIM, OBS_DIM};
+use ftc_core::task::{apply_action, ActionInterface, ObservationModel, ACTION_DIM, OBS_DIM};
 
 use crate::error::{PolicyError, Result};
 use crate::onnx_policy::OnnxPolicy;
@@ -33,10 +36,11 @@ pub enum StepOutcome {
 }
 
 /// A trained policy driving the arm's joint position targets.
-#[derive(Clone, Debug)]
 pub struct PolicyController {
     name: String,
     policy: OnnxPolicy,
+    /// The IK controller a residual policy corrects.
+    residual: Option<Box<ResidualBase>>,
     observer: ObservationModel,
     task: Arc<TaskConfig>,
     targets: [f64; NUM_JOINTS],
@@ -51,8 +55,16 @@ impl PolicyController {
     ///
     /// Also checks the joint limits the policy's observation was scaled with
     /// against the robot's (the URDF is not covered by the task version).
+    /// A residual policy's base controller is built here (off any control
+    /// loop: it loads the URDF).
     pub fn new(policy: OnnxPolicy, task: Arc<TaskConfig>) -> Result<Self> {
         let observer = ObservationModel::new(&task)?;
+        let residual = match policy.contract().action_interface {
+            ActionInterface::Increment => None,
+            ActionInterface::Residual(r) => {
+                Some(Box::new(ResidualBase::shipped(r, Arc::clone(&task))?))
+            }
+        };
         policy
             .contract()
             .check_joint_limits(&task.joint_names(), observer.limits())?;
@@ -67,6 +79,7 @@ impl PolicyController {
         Ok(Self {
             name,
             policy,
+            residual,
             observer,
             task,
             targets: [0.0; NUM_JOINTS],
@@ -80,6 +93,11 @@ impl PolicyController {
     /// The policy.
     pub fn policy(&self) -> &OnnxPolicy {
         &self.policy
+    }
+
+    /// The task it runs.
+    pub fn task(&self) -> Arc<TaskConfig> {
+        Arc::clone(&self.task)
     }
 
     /// The current joint position targets (7 rad, 2 m).
@@ -107,18 +125,48 @@ impl PolicyController {
         self.refused_steps
     }
 
-    /// One step from an observation already built: act, then apply the
-    /// action to the targets. On an error the targets are unchanged.
-    pub fn step_observation(&mut self, obs: &[f32; OBS_DIM]) -> Result<()> {
+    /// Runs the network `runs` times on `obs` (to warm it up off the control
+    /// loop); the targets, the base and the last action are untouched.
+    pub fn warm_up(&mut self, obs: &[f32; OBS_DIM], runs: usize) -> Result<()> {
         let mut action = [0.0f32; ACTION_DIM];
-        self.policy.act(obs, &mut action)?;
+        for _ in 0..runs {
+            self.policy.act(obs, &mut action)?;
+        }
+        Ok(())
+    }
+
+    /// How the policy's action becomes targets (its contract's).
+    pub fn action_interface(&self) -> ActionInterface {
+        self.policy.contract().action_interface
+    }
+
+    /// A residual policy's base controller.
+    pub fn residual_base(&self) -> Option<&ResidualBase> {
+        self.residual.as_deref()
+    }
+
+    /// One step from an observation already built of `input`: act, then map
+    /// the action onto the targets. On an error the targets are unchanged
+    /// (a residual base has still stepped, so it keeps its own time).
+    fn step_observation(&mut self, input: &ControllerInput, obs: &[f32; OBS_DIM]) -> Result<()> {
+        let mut action = [0.0f32; ACTION_DIM];
+        let acted = self.policy.act(obs, &mut action);
+        let limits = self.observer.limits();
+        match &mut self.residual {
+            None => {
+                acted?;
+                apply_action(&mut self.targets, &action, limits, &self.task);
+            }
+            Some(base) => {
+                let mut targets = self.targets;
+                // The base steps either way (it keeps the episode's time);
+                // a refused step keeps the old targets.
+                base.targets(input, &action, limits, &self.task, &mut targets);
+                acted?;
+                self.targets = targets;
+            }
+        }
         self.action = action;
-        apply_action(
-            &mut self.targets,
-            &action,
-            self.observer.limits(),
-            &self.task,
-        );
         Ok(())
     }
 }
@@ -130,6 +178,9 @@ impl Controller for PolicyController {
 
     fn reset(&mut self, start: &[f64; NUM_JOINTS]) {
         self.targets = *start;
+        if let Some(base) = &mut self.residual {
+            base.reset(start);
+        }
         self.action = [0.0; ACTION_DIM];
         self.last = StepOutcome::NotStarted;
     }
@@ -146,7 +197,7 @@ impl Controller for PolicyController {
         // as NaN, so a non-finite measurement reaches `act`'s check.
         self.observer.observe(&state, &mut self.obs);
         let obs = self.obs;
-        self.last = match self.step_observation(&obs) {
+        self.last = match self.step_observation(input, &obs) {
             Ok(()) => StepOutcome::Applied,
             Err(e) => {
                 self.refused_steps += 1;

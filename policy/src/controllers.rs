@@ -55,15 +55,24 @@ pub fn controller_spec(
     })
 }
 
-/// The evaluation's controller of a loaded policy: a clone per worker.
+/// The evaluation's controller of a loaded policy: per worker, a controller
+/// of its own around a clone of the policy (the shared optimised plan).
 pub fn policy_spec(name: &str, policy: PolicyController) -> ControllerSpec<'static> {
-    let shared = Mutex::new(policy);
+    let shared = Mutex::new((policy.policy().clone(), policy.task()));
+    let file = name.to_owned();
     ControllerSpec {
         name: name.to_owned(),
         oracle: false,
         make: Box::new(move || {
-            let p = shared.lock().unwrap_or_else(|e| e.into_inner());
-            Ok(Box::new(p.clone()) as Box<dyn Controller>)
+            let (p, task) = &*shared.lock().unwrap_or_else(|e| e.into_inner());
+            let c = PolicyController::new(p.clone(), Arc::clone(task)).map_err(|e| {
+                ftc_core::CoreError::InvalidValue {
+                    field: "policy".into(),
+                    value: file.clone(),
+                    reason: e.to_string(),
+                }
+            })?;
+            Ok(Box::new(c) as Box<dyn Controller>)
         }),
     }
 }

@@ -90,6 +90,16 @@ pub enum PolicyError {
         /// The version of the task file in use.
         task: String,
     },
+    /// A residual policy's base controller runs with other IK settings here.
+    #[error("policy {path}: its residual base was trained with IK settings {policy}, but assets/controllers/ik_baseline.yaml here is {here} (retrain, or restore the settings it was trained with)")]
+    ResidualBaseConfig {
+        /// The file.
+        path: PathBuf,
+        /// The policy's `residual_base_config`.
+        policy: String,
+        /// The version of the IK settings in use.
+        here: String,
+    },
     /// Observation length differs.
     #[error("policy {path}: observation length {policy}, the task's is {task}")]
     ObsDim {

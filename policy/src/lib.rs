@@ -33,7 +33,9 @@ mod error;
 mod onnx_policy;
 
 pub use contract::{
-    task_version_of_file, ObsLayout, ObsTerm, PolicyContract, CONTRACT_VERSION, OBS_TERMS,
+    action_mapping, contract_metadata, obs_layout, task_version_of_file, ObsLayout, ObsTerm,
+    PolicyContract, ACTION_MAPPING, CONTRACT_VERSION, OBS_NORMALIZATION, OBS_TERMS,
+    RESIDUAL_ACTION_MAPPING,
 };
 pub use controller::{PolicyController, StepOutcome};
 pub use error::{PolicyError, Result};

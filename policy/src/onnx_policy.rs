@@ -242,49 +242,171 @@ fn check_declared(
     }
 }
 
+/// The file's bytes and their SHA-256 (hex), or why it cannot be read.
+fn read_policy_file(path: &Path) -> Result<(Vec<u8>, String)> {
+    let bytes = std::fs::read(path).map_err(|source| PolicyError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if bytes.is_empty() {
+        return Err(PolicyError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    let sha256 = Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    Ok((bytes, sha256))
+}
+
+/// The ONNX model in `bytes`, refused unless it decodes to a graph with
+/// nodes.
+fn decode_model(path: &Path, onnx: &tract_onnx::Onnx, bytes: &[u8]) -> Result<pb::ModelProto> {
+    let not_onnx = |reason: String| PolicyError::NotOnnx {
+        path: path.to_path_buf(),
+        len: bytes.len(),
+        reason,
+    };
+    let proto = onnx
+        .proto_model_for_read(&mut &bytes[..])
+        .map_err(|e| not_onnx(format!("{e:#}")))?;
+    match &proto.graph {
+        Some(g) if proto.ir_version > 0 && !g.node.is_empty() => Ok(proto),
+        _ => Err(not_onnx(format!(
+            "decodes to no model (ir_version {}, {} graph nodes)",
+            proto.ir_version,
+            proto.graph.as_ref().map_or(0, |g| g.node.len())
+        ))),
+    }
+}
+
+/// The graph's one input `[batch, 23]` and one output `[batch, 9]` of f32,
+/// as declared, by name; also refuses an output nothing produces and a
+/// non-finite weight.
+fn check_interface(path: &Path, graph: &pb::GraphProto) -> Result<(String, String)> {
+    // The declared inputs and outputs (older exporters list the
+    // initializers among the inputs too).
+    let inits: std::collections::HashSet<&str> =
+        graph.initializer.iter().map(|t| t.name.as_str()).collect();
+    let inputs: Vec<&pb::ValueInfoProto> = graph
+        .input
+        .iter()
+        .filter(|v| !inits.contains(v.name.as_str()))
+        .collect();
+    for (what, n) in [("inputs", inputs.len()), ("outputs", graph.output.len())] {
+        if n != 1 {
+            return Err(PolicyError::TensorCount {
+                path: path.to_path_buf(),
+                what,
+                found: n,
+            });
+        }
+    }
+    check_declared(path, "input", inputs[0], OBS_DIM)?;
+    check_declared(path, "output", &graph.output[0], ACTION_DIM)?;
+    let input_name = inputs[0].name.clone();
+    let output_name = graph.output[0].name.clone();
+
+    // tract indexes its name table with the graph's output and panics if
+    // nothing produces it (found by `cargo fuzz run onnx_policy`).
+    let produced = graph
+        .node
+        .iter()
+        .flat_map(|n| &n.output)
+        .chain(graph.input.iter().map(|v| &v.name))
+        .chain(graph.initializer.iter().map(|t| &t.name))
+        .any(|name| *name == output_name);
+    if !produced {
+        return Err(PolicyError::Tract {
+            path: path.to_path_buf(),
+            stage: "parsing the graph",
+            reason: format!(
+                "the graph's output {output_name:?} is produced by no node, input or initializer"
+            ),
+        });
+    }
+    // tract's Tanh (like its Clip) turns NaN into a finite value, so a
+    // network with NaN weights gives plausible actions on the probes.
+    if let Some((tensor, index, value)) = first_non_finite_weight(graph) {
+        return Err(PolicyError::NonFiniteWeight {
+            path: path.to_path_buf(),
+            tensor,
+            index,
+            value,
+        });
+    }
+    Ok((input_name, output_name))
+}
+
+/// tract's plan of the model, typed with its input pinned to `[1, 23]`,
+/// refused unless what tract infers for the output is f32 `[1, 9]`.
+fn plan_model(
+    path: &Path,
+    onnx: &tract_onnx::Onnx,
+    proto: &pb::ModelProto,
+    output_name: &str,
+) -> Result<Arc<Plan>> {
+    let dir = path.parent().and_then(Path::to_str);
+    let parsed = unpanicked(path, "parsing the graph", || onnx.parse(proto, dir))?;
+    if !parsed.unresolved_inputs.is_empty() {
+        return Err(PolicyError::Tract {
+            path: path.to_path_buf(),
+            stage: "parsing the graph",
+            reason: format!("unresolved inputs {:?}", parsed.unresolved_inputs),
+        });
+    }
+    let typed = unpanicked(
+        path,
+        "typing the graph with its input pinned to [1, 23]",
+        || {
+            parsed
+                .model
+                .with_input_fact(0, f32::fact([1, OBS_DIM]).into())?
+                .into_typed()
+        },
+    )?;
+    // What tract infers, whatever the file declared.
+    let out = typed
+        .output_fact(0)
+        .map_err(tract_err(path, "reading the output's type"))?;
+    if out.datum_type != f32::datum_type() {
+        return Err(PolicyError::DataType {
+            path: path.to_path_buf(),
+            what: "output",
+            name: output_name.to_owned(),
+            found: format!("{:?}", out.datum_type),
+        });
+    }
+    if out.shape.as_concrete() != Some(&[1, ACTION_DIM][..]) {
+        return Err(PolicyError::Shape {
+            path: path.to_path_buf(),
+            what: "output",
+            name: output_name.to_owned(),
+            found: format!("{:?} (inferred for input [1, 23])", out.shape),
+            expected: format!("[1, {ACTION_DIM}]"),
+        });
+    }
+    unpanicked(path, "optimising and planning", || {
+        typed.into_optimized()?.into_runnable()
+    })
+}
+
 impl OnnxPolicy {
     /// Loads, checks and optimises the policy at `path` for the task `cfg`,
     /// whose task file has version `task_version`
-    /// ([`crate::task_version_of_file`]). See the module docs for what is refused.
+    /// ([`crate::task_version_of_file`]). See the module docs for what is
+    /// refused. The stages: read the file, decode the model, check its
+    /// contract against the task, check the graph's interface, plan it with
+    /// tract, and run the probe observations.
     pub fn load(path: impl AsRef<Path>, cfg: &TaskConfig, task_version: &str) -> Result<Self> {
         let started = Instant::now();
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|source| PolicyError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        if bytes.is_empty() {
-            return Err(PolicyError::Empty {
-                path: path.to_path_buf(),
-            });
-        }
-        let sha256: String = Sha256::digest(&bytes)
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect();
-        let not_onnx = |reason: String| PolicyError::NotOnnx {
-            path: path.to_path_buf(),
-            len: bytes.len(),
-            reason,
-        };
-
+        let (bytes, sha256) = read_policy_file(path)?;
         // With value_info ignored, exports of torch's dynamo exporter pin
         // cleanly too (docs/facts.md §7); the graph's inputs and outputs still count.
         let onnx = tract_onnx::onnx().with_ignore_value_info(true);
-        let proto = onnx
-            .proto_model_for_read(&mut bytes.as_slice())
-            .map_err(|e| not_onnx(format!("{e:#}")))?;
-        let graph = match &proto.graph {
-            Some(g) if proto.ir_version > 0 && !g.node.is_empty() => g,
-            _ => {
-                return Err(not_onnx(format!(
-                    "decodes to no model (ir_version {}, {} graph nodes)",
-                    proto.ir_version,
-                    proto.graph.as_ref().map_or(0, |g| g.node.len())
-                )))
-            }
-        };
-
+        let proto = decode_model(path, &onnx, &bytes)?;
         let contract = PolicyContract::from_metadata(
             path,
             proto
@@ -293,101 +415,9 @@ impl OnnxPolicy {
                 .map(|e| (e.key.clone(), e.value.clone())),
         )?;
         contract.check_against(cfg, task_version)?;
-
-        // The declared inputs and outputs (older exporters list the
-        // initializers among the inputs too).
-        let inits: std::collections::HashSet<&str> =
-            graph.initializer.iter().map(|t| t.name.as_str()).collect();
-        let inputs: Vec<&pb::ValueInfoProto> = graph
-            .input
-            .iter()
-            .filter(|v| !inits.contains(v.name.as_str()))
-            .collect();
-        for (what, n) in [("inputs", inputs.len()), ("outputs", graph.output.len())] {
-            if n != 1 {
-                return Err(PolicyError::TensorCount {
-                    path: path.to_path_buf(),
-                    what,
-                    found: n,
-                });
-            }
-        }
-        check_declared(path, "input", inputs[0], OBS_DIM)?;
-        check_declared(path, "output", &graph.output[0], ACTION_DIM)?;
-        let input_name = inputs[0].name.clone();
-        let output_name = graph.output[0].name.clone();
-
-        // tract indexes its name table with the graph's output and panics if
-        // nothing produces it (found by `cargo fuzz run onnx_policy`).
-        let produced = graph
-            .node
-            .iter()
-            .flat_map(|n| &n.output)
-            .chain(graph.input.iter().map(|v| &v.name))
-            .chain(graph.initializer.iter().map(|t| &t.name))
-            .any(|name| *name == output_name);
-        if !produced {
-            return Err(PolicyError::Tract {
-                path: path.to_path_buf(),
-                stage: "parsing the graph",
-                reason: format!(
-                    "the graph's output {output_name:?} is produced by no node, input or initializer"
-                ),
-            });
-        }
-        // tract's Tanh (like its Clip) turns NaN into a finite value, so a
-        // network with NaN weights gives plausible actions on the probes.
-        if let Some((tensor, index, value)) = first_non_finite_weight(graph) {
-            return Err(PolicyError::NonFiniteWeight {
-                path: path.to_path_buf(),
-                tensor,
-                index,
-                value,
-            });
-        }
-        let dir = path.parent().and_then(Path::to_str);
-        let parsed = unpanicked(path, "parsing the graph", || onnx.parse(&proto, dir))?;
-        if !parsed.unresolved_inputs.is_empty() {
-            return Err(PolicyError::Tract {
-                path: path.to_path_buf(),
-                stage: "parsing the graph",
-                reason: format!("unresolved inputs {:?}", parsed.unresolved_inputs),
-            });
-        }
-        let typed = unpanicked(
-            path,
-            "typing the graph with its input pinned to [1, 23]",
-            || {
-                parsed
-                    .model
-                    .with_input_fact(0, f32::fact([1, OBS_DIM]).into())?
-                    .into_typed()
-            },
-        )?;
-        // What tract infers, whatever the file declared.
-        let out = typed
-            .output_fact(0)
-            .map_err(tract_err(path, "reading the output's type"))?;
-        if out.datum_type != f32::datum_type() {
-            return Err(PolicyError::DataType {
-                path: path.to_path_buf(),
-                what: "output",
-                name: output_name,
-                found: format!("{:?}", out.datum_type),
-            });
-        }
-        if out.shape.as_concrete() != Some(&[1, ACTION_DIM][..]) {
-            return Err(PolicyError::Shape {
-                path: path.to_path_buf(),
-                what: "output",
-                name: output_name,
-                found: format!("{:?} (inferred for input [1, 23])", out.shape),
-                expected: format!("[1, {ACTION_DIM}]"),
-            });
-        }
-        let plan = unpanicked(path, "optimising and planning", || {
-            typed.into_optimized()?.into_runnable()
-        })?;
+        let graph = proto.graph.as_ref().expect("checked by decode_model");
+        let (input_name, output_name) = check_interface(path, graph)?;
+        let plan = plan_model(path, &onnx, &proto, &output_name)?;
         let state = plan
             .spawn()
             .map_err(tract_err(path, "creating the run state"))?;
@@ -405,22 +435,31 @@ impl OnnxPolicy {
             state,
             input,
         };
+        policy.run_probes(cfg)?;
+        policy.load_time = started.elapsed();
+        Ok(policy)
+    }
+
+    /// Runs the probe observations of `cfg`: each action must be finite and
+    /// within [-1, 1] (a tolerance for float rounding).
+    fn run_probes(&mut self, cfg: &TaskConfig) -> Result<()> {
         let mut action = [0.0f32; ACTION_DIM];
+        let path = self.path.clone();
         for (probe, obs) in probes(cfg) {
             let bad = |index: usize, value: f32| PolicyError::Probe {
-                path: path.to_path_buf(),
+                path: path.clone(),
                 probe,
                 index,
                 value,
             };
-            match policy.act(&obs, &mut action) {
+            match self.act(&obs, &mut action) {
                 Ok(()) => {}
                 Err(PolicyError::ActionNotFinite { index, value }) => {
                     return Err(bad(index, value))
                 }
                 Err(PolicyError::Inference { reason }) => {
                     return Err(PolicyError::Tract {
-                        path: path.to_path_buf(),
+                        path: path.clone(),
                         stage: "running a probe observation",
                         reason,
                     })
@@ -431,8 +470,7 @@ impl OnnxPolicy {
                 return Err(bad(i, action[i]));
             }
         }
-        policy.load_time = started.elapsed();
-        Ok(policy)
+        Ok(())
     }
 
     /// Runs the network on one observation, writing the action (in [-1, 1]

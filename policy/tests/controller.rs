@@ -108,7 +108,7 @@ fn an_episode_runs_in_the_scene_and_repeats() {
     for _ in 0..2 {
         let mut env = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
         env.reset(3);
-        let mut c = c.clone();
+        let mut c = PolicyController::new(c.policy().clone(), Arc::clone(&cfg)).unwrap();
         stats.push(run_episode(&mut env, &mut c, false));
         assert_eq!(c.refused_steps(), 0);
     }
@@ -120,4 +120,52 @@ fn an_episode_runs_in_the_scene_and_repeats() {
         stats[0]
     );
     assert_eq!(stats[0], stats[1], "same seed, same policy: same episode");
+}
+
+/// A residual policy whose correction is 0 drives the arm exactly as its
+/// base IK (`ik-fault-aware`): same outcome, same final joint positions,
+/// with the stuck joint of the paper's fault.
+#[test]
+fn a_zero_residual_policy_is_its_base_ik_in_the_scene() {
+    use ftc_core::controller::{IkBaseline, IkBaselineConfig, IkMode};
+    use ftc_core::env::FaultPlan;
+    use ftc_core::fault::Scenario;
+    use ftc_core::task::ActionInterface;
+
+    let cfg = Arc::new(TaskConfig::shipped().unwrap());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/residual_zero.onnx");
+    let policy = OnnxPolicy::load(path, &cfg, FIXTURE_TASK_VERSION).unwrap();
+    assert!(matches!(
+        policy.contract().action_interface,
+        ActionInterface::Residual(r) if r.base == IkMode::FaultAware
+    ));
+    let mut c = PolicyController::new(policy, Arc::clone(&cfg)).unwrap();
+    assert!(c.residual_base().is_some());
+    let names = cfg.joint_names();
+    let plan = FaultPlan::Scenario(Scenario::load_named("permanent", &names).unwrap());
+    let mut runs = Vec::new();
+    for ik in [false, true] {
+        let mut env = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
+        env.set_fault_plan(plan.clone());
+        env.reset(4);
+        let stats = if ik {
+            let mut b = IkBaseline::new(
+                IkMode::FaultAware,
+                IkBaselineConfig::shipped().unwrap(),
+                Arc::clone(&cfg),
+            )
+            .unwrap();
+            run_episode(&mut env, &mut b, false)
+        } else {
+            run_episode(&mut env, &mut c, false)
+        };
+        runs.push((stats, env.state().position));
+    }
+    assert_eq!(c.refused_steps(), 0);
+    assert_eq!(runs[0].0.steps, runs[1].0.steps);
+    assert_eq!(runs[0].0.success_strict(), runs[1].0.success_strict());
+    assert_eq!(
+        runs[0].1, runs[1].1,
+        "the residual policy left its base's path"
+    );
 }

@@ -50,7 +50,12 @@ fn empty_file() {
 #[test]
 fn truncated_file() {
     let e = refused("truncated.onnx");
-    assert!(matches!(e, PolicyError::NotOnnx { len: 1921, .. }), "{e}");
+    // Half of valid.onnx (make_fixtures.py), its length in the error.
+    let half = std::fs::metadata(fixture("valid.onnx")).unwrap().len() as usize / 2;
+    assert!(
+        matches!(e, PolicyError::NotOnnx { len, .. } if len == half),
+        "{e}"
+    );
 }
 
 #[test]

@@ -148,6 +148,7 @@ def test_distributed_eval_equals_in_process_episode_by_episode(cluster, tmp_path
 
 def test_ray_rollouts_train_as_the_local_trainer_and_export_a_valid_policy(cluster, tmp_path):
     sys.path.insert(0, str(REPO / "training"))
+    import ftc_env
     import onnxruntime as ort
     import ppo
 
@@ -163,7 +164,7 @@ def test_ray_rollouts_train_as_the_local_trainer_and_export_a_valid_policy(clust
     sess = ort.InferenceSession(str(policy), providers=["CPUExecutionProvider"])
     out = sess.run(None, {"obs": __import__("numpy").zeros((1, 23), "float32")})[0]
     assert out.shape == (1, 9)
-    assert sess.get_modelmeta().custom_metadata_map["contract_version"] == ppo.CONTRACT_VERSION
+    assert sess.get_modelmeta().custom_metadata_map["contract_version"] == ftc_env.CONTRACT_VERSION
 
 
 def test_a_killed_node_loses_no_episode(cluster, tmp_path):

@@ -10,7 +10,7 @@ best-effort subscriptions, waiting on outcomes with generous timeouts:
   no fault and no watchdog hold; the controller's /diagnostics status names it;
 - the simulator's services answer: a reset starts the next episode, which the in-process
   controller drives again; an over-long fault request gets a short refusal (cut where every
-  service response is sent, nodes/src/node.rs) and the client keeps getting answers;
+  service response is sent, ros/src/node.rs) and the client keeps getting answers;
 - a bad ``controller`` parameter stops it at start with a message carrying the bad value.
 
 Run with ``FTC_CARGO_PROFILE=release`` to reuse a release build.
@@ -39,7 +39,7 @@ RATE_HZ = 250
 # Generous bounds for a loaded machine (each is an upper bound, not a sleep).
 GRAPH_TIMEOUT_S = 30.0
 EPISODE_TIMEOUT_S = 60.0
-MAX_RESPONSE_MESSAGE = 800  # nodes/src/node.rs
+MAX_RESPONSE_MESSAGE = 800  # ros/src/node.rs
 
 
 class Watch:

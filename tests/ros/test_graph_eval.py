@@ -59,7 +59,8 @@ def test_graph_episodes_are_the_in_process_ones(
         seeds = [o["seed"] for o in row["outcomes"]]
         assert len(set(seeds)) == episodes  # derive_seed(3, i), distinct
     if controller.endswith(".onnx"):
-        # The shipped policy, trained before the Franka's limits were
-        # enforced, stops in a reflex in every paper scenario (in-process too:
-        # --compare checked it episode by episode).
-        assert all(r["successes"] == 0 for r in rows), rows
+        # The shipped residual policy opens the drawer in every fault-free
+        # episode, as its base IK does (in-process too: --compare checked
+        # every episode).
+        no_fault = next(r for r in rows if r["scenario"] == "no_fault")
+        assert no_fault["successes"] == episodes, rows

@@ -378,7 +378,7 @@ def test_malformed_fault_requests_are_refused_with_the_reason(
             resp.message[:200],
         )
         for i, ((req, words, bad), resp) in enumerate(zip(campaign, responses))
-        # Answers are cut to 800 bytes (nodes/src/node.rs, MAX_RESPONSE_MESSAGE): the
+        # Answers are cut to 800 bytes (ros/src/node.rs, MAX_RESPONSE_MESSAGE): the
         # start of a long bad value is still quoted.
         if resp.success
         or words not in resp.message

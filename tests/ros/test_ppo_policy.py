@@ -60,7 +60,10 @@ NODE = "ppo_policy"
 # Each bad file, with a substring only its refusal carries.
 BAD_FILES = {
     "empty.onnx": "the file is empty (0 bytes)",
-    "truncated.onnx": "not a readable ONNX model (1921 bytes",
+    # Half of valid.onnx (policy/tests/fixtures/make_fixtures.py).
+    "truncated.onnx": "not a readable ONNX model ({} bytes".format(
+        (Path(__file__).resolve().parents[2] / "policy/tests/fixtures/valid.onnx").stat().st_size // 2
+    ),
     "random_bytes.onnx": "not a readable ONNX model (2048 bytes",
     "wrong_input_24.onnx": 'input "obs" has shape [batch, 24]',
     "wrong_output_8.onnx": 'output "action" has shape [batch, 8]',
@@ -168,12 +171,12 @@ def test_the_shipped_policy_meets_joint3_stuck_as_in_process(
     want = in_process(ftc, str(SHIPPED), "permanent", 0)
     got = last.completion_time_s if last.success else None
     print(f"policy / permanent: graph {got} {last.reflex!r}, in-process {want}, {last.step} steps")
-    # Trained before the Franka's limits were enforced, the shipped policy
-    # stops in a reflex: over the graph the same one, at the same step, as
-    # in-process.
-    assert want is None and got is None, (got, want)
+    # Over the graph the episode is the in-process one: the same completion
+    # time (the shipped residual policy opens it with this seed, as its base
+    # IK does), or the same reflex at the same step.
+    assert got == want, (got, want)
     reflex = in_process_reflex(ftc, str(SHIPPED), "permanent", 0)
-    assert reflex is not None and last.reflex == reflex, (last.reflex, reflex)
+    assert last.reflex == (reflex or ""), (last.reflex, reflex)
     probe.spin_until(
         lambda: (
             (c := watch.diagnostics.status("ppo_policy: controller")) is not None

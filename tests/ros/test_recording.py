@@ -49,6 +49,9 @@ def test_a_recorded_episode_reads_back_with_rosbags(
         "/panda_sim/episode_status": "ftc_interfaces/msg/EpisodeStatus",
         "/panda_sim/drawer_state": "sensor_msgs/msg/JointState",
         "/ppo_policy/active_policy": "ftc_interfaces/msg/ActivePolicy",
+        "/tf": "tf2_msgs/msg/TFMessage",
+        "/tf_static": "tf2_msgs/msg/TFMessage",
+        "/robot_description": "std_msgs/msg/String",
     }
     assert (bag_dir / "metadata.yaml").is_file()
     assert (bag_dir / "episode_bag_0.mcap").is_file()
@@ -84,6 +87,11 @@ def test_a_recorded_episode_reads_back_with_rosbags(
     drawer = [m for _, m in by_topic["/panda_sim/drawer_state"]]
     assert drawer and list(drawer[-1].name) == ["drawer_top_joint"]
     assert max(m.position[0] for m in drawer) > 0.37  # opened (success threshold)
+    # The frames: the moving ones every step, the fixed ones and the URDF once (latched).
+    tf = [m for _, m in by_topic["/tf"]]
+    assert tf and {t.child_frame_id for t in tf[-1].transforms} >= {"panda_link7", "drawer_top"}
+    assert by_topic["/tf_static"] and by_topic["/robot_description"]
+    assert '<robot name="ftc_scene">' in by_topic["/robot_description"][0][1].data
     names = {s.name for _, d in by_topic["/diagnostics"] for s in d.status}
     assert "panda_sim: panda_joint3" in names and "ik_baseline: controller" in names
     # Receive times are in order and span the episode.

@@ -1,4 +1,4 @@
-"""End-to-end check of the ROS plumbing of ftc-nodes, against rclpy.
+"""End-to-end check of the ROS plumbing of ftc-ros (through an ftc-nodes example), against rclpy.
 
 Drives ``nodes/examples/talker_service.rs``: graph visibility, topic types, JointState at rate,
 std_srvs/Trigger, ftc_interfaces/InjectFault, parameters (get, set, refusal), start-up overrides

@@ -58,7 +58,7 @@ def test_onnx_round_trip_and_contract(agent, tmp_path):
     import ftc_env
 
     info = ftc_env.task_info()
-    meta = ppo.policy_contract(info, {"reward": "paper", "faults": "paper", "env_steps": 0, "seed": 1})
+    meta = ppo.policy_contract(ppo.Args(), info, {"reward": "paper", "faults": "paper", "env_steps": 0, "seed": 1})
     path = tmp_path / "p.onnx"
     err = ppo.export_onnx(agent.actor, path, meta, 23)
     assert err < 1e-5
@@ -119,3 +119,44 @@ def test_a_smoke_policy_passes_the_rust_runtime_checks(tmp_path):
     # 0: opened, 1: not opened (a smoke policy is barely trained); anything else is a refusal.
     assert proc.returncode in (0, 1), proc.stdout + proc.stderr
     assert "drawer" in proc.stdout and "permanent" in proc.stdout, proc.stdout + proc.stderr
+
+
+def test_a_residual_smoke_policy_runs_in_rust_on_its_base_ik(tmp_path):
+    """A residual policy (`--action-interface residual:...`) exports its interface and its base's IK
+    settings in the contract, and the Rust runtime runs it on that base: an episode in the core."""
+    interface = "residual:ik-fault-aware:0.05:0.005"
+    args = ppo.parse_args(["--smoke", "--exp-name", "res", "--run-dir", str(tmp_path), "--faults", "all",
+                           "--action-interface", interface])
+    ppo.train(args)
+    policy = tmp_path / "res" / "policy.onnx"
+    meta = {p.key: p.value for p in onnx.load(str(policy)).metadata_props}
+    assert meta["action_interface"] == interface
+    assert meta["residual_base_config"].startswith("ik-config-fnv1a64:")
+    assert json.loads(meta["trained_with"])["action_interface"] == interface
+    proc = subprocess.run(
+        [str(ftc_binary()), "episode", "--controller", str(policy), "--scenario", "no_fault"],
+        cwd=REPO, capture_output=True, text=True, timeout=600, check=False,
+    )
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
+    assert "drawer" in proc.stdout, proc.stdout + proc.stderr
+
+
+def test_ship_policy_refuses_a_policy_from_a_dirty_tree(tmp_path):
+    import ship_policy
+
+    args = ppo.parse_args(["--smoke", "--exp-name", "dirty", "--run-dir", str(tmp_path)])
+    ppo.train(args)
+    path = tmp_path / "dirty" / "best.onnx"
+    if not path.exists():
+        path = tmp_path / "dirty" / "policy.onnx"
+    model = onnx.load(str(path))
+    for p in model.metadata_props:
+        if p.key == "trained_with":
+            tw = json.loads(p.value)
+            tw["git_commit"] = "0123456789abcdef0123456789abcdef01234567-dirty"
+            p.value = json.dumps(tw)
+    onnx.save(model, str(tmp_path / "dirty" / "best.onnx"))
+    before = sorted((ppo.REPO / "policies").iterdir())
+    with pytest.raises(SystemExit, match="not a clean commit"):
+        ship_policy.ship(tmp_path / "dirty", "should_not_exist", "best", None)
+    assert sorted((ppo.REPO / "policies").iterdir()) == before

@@ -94,7 +94,7 @@ pub enum IkMode {
 
 impl IkMode {
     /// The CLI/ROS name of the mode.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             IkMode::Planned => "ik",
             IkMode::ClosedLoop => "ik-closed-loop",
@@ -117,8 +117,20 @@ impl IkMode {
         IkMode::QpFaultAwareOracle,
     ];
 
+    /// The names of [`ALL`](Self::ALL), in that order: what the CLI's
+    /// `--controller` and the `ik_baseline` node's `mode` parameter accept.
+    pub const NAMES: [&'static str; 7] = {
+        let mut names = [""; 7];
+        let mut i = 0;
+        while i < names.len() {
+            names[i] = Self::ALL[i].name();
+            i += 1;
+        }
+        names
+    };
+
     /// Whether the mode reads the true fault state (an analysis yardstick).
-    pub fn is_oracle(self) -> bool {
+    pub const fn is_oracle(self) -> bool {
         matches!(self, IkMode::FaultAwareOracle | IkMode::QpFaultAwareOracle)
     }
 
@@ -137,7 +149,7 @@ impl IkMode {
 
     /// The names of every mode, comma separated (for messages).
     pub fn names() -> String {
-        Self::ALL.map(IkMode::name).join(", ")
+        Self::NAMES.join(", ")
     }
 
     /// Parses a CLI/ROS name.
@@ -159,6 +171,9 @@ pub struct IkBaseline {
     cfg: IkBaselineConfig,
     task: std::sync::Arc<TaskConfig>,
     kin: ArmKinematics,
+    /// The closed drawer's grasp point, world frame, m (read once: a reset
+    /// on the control thread reads no file).
+    handle_world: nalgebra::Vector3<f64>,
     trajectory: Option<DrawerTrajectory>,
     plan: Vec<[f64; NUM_JOINTS]>,
     detector: FaultDetector,
@@ -183,6 +198,7 @@ impl IkBaseline {
         let robot = crate::urdf::load(&task.robot_urdf_path())?;
         let kin = ArmKinematics::from_urdf(&robot, &task.robot.base_link, &task.robot.tcp_link)?;
         let max_velocity = std::array::from_fn(|i| kin.limits()[i].max_velocity);
+        let handle_world = super::trajectory::drawer_grasp_world(&task)?;
         let qp = if mode.is_qp() {
             Some(DifferentialIkQp::new(
                 cfg.ik_qp.clone(),
@@ -205,6 +221,7 @@ impl IkBaseline {
             cfg,
             task,
             kin,
+            handle_world,
             trajectory: None,
             plan: Vec::new(),
             reference: None,
@@ -392,7 +409,12 @@ impl Controller for IkBaseline {
     fn reset(&mut self, start: &[f64; NUM_JOINTS]) {
         let q0 = JointVector::from_column_slice(&start[..7]);
         let start_pose = self.kin.forward(&q0);
-        self.trajectory = DrawerTrajectory::new(&self.task, &self.cfg, start_pose).ok();
+        self.trajectory = Some(DrawerTrajectory::with_handle(
+            &self.task,
+            &self.cfg,
+            start_pose,
+            self.handle_world,
+        ));
         self.detector.reset();
         self.reference = None;
         self.posture = q0;

@@ -6,11 +6,13 @@
 mod differential_ik_qp;
 mod fault_detector;
 mod ik_baseline;
+mod residual;
 mod trajectory;
 
 pub use differential_ik_qp::{DifferentialIkQp, IkQpConfig, QpIkTask, QpSolveInfo};
 pub use fault_detector::FaultDetector;
 pub use ik_baseline::{IkBaseline, IkBaselineConfig, IkMode};
+pub use residual::{ik_config_version, ResidualBase};
 pub use trajectory::{DrawerTrajectory, Phase};
 
 use crate::physics::NUM_JOINTS;
@@ -62,14 +64,40 @@ pub fn run_episode_observed(
     env: &mut crate::env::DrawerEnv,
     controller: &mut dyn Controller,
     oracle: bool,
+    after_step: impl FnMut(&crate::env::DrawerEnv, &crate::env::StepResult),
+) -> crate::task::EpisodeStats {
+    run_episode_in(env, controller, oracle, None, after_step)
+}
+
+/// [`run_episode`] in a perturbed world's sensors and command path
+/// ([`crate::perturb::Perturbation::episode`]): the controller measures
+/// noisy arm positions, and its targets reach the drives late.
+pub fn run_episode_perturbed(
+    env: &mut crate::env::DrawerEnv,
+    controller: &mut dyn Controller,
+    oracle: bool,
+    perturbation: &mut crate::perturb::EpisodePerturbation,
+) -> crate::task::EpisodeStats {
+    run_episode_in(env, controller, oracle, Some(perturbation), |_, _| {})
+}
+
+fn run_episode_in(
+    env: &mut crate::env::DrawerEnv,
+    controller: &mut dyn Controller,
+    oracle: bool,
+    mut perturbation: Option<&mut crate::perturb::EpisodePerturbation>,
     mut after_step: impl FnMut(&crate::env::DrawerEnv, &crate::env::StepResult),
 ) -> crate::task::EpisodeStats {
-    controller.reset(&env.state().position);
+    let start = env.state().position;
+    controller.reset(&start);
     let mut out = [0.0; NUM_JOINTS];
     loop {
         let faults: [bool; 7] =
             std::array::from_fn(|i| matches!(env.health(i), crate::driver::DriverHealth::Fault(_)));
-        let state = *env.state();
+        let mut state = *env.state();
+        if let Some(p) = perturbation.as_deref_mut() {
+            p.measure(&mut state.position);
+        }
         let input = ControllerInput {
             step: env.step_index(),
             time_s: env.time(),
@@ -80,7 +108,11 @@ pub fn run_episode_observed(
             oracle_faults: oracle.then_some(&faults),
         };
         controller.update(&input, &mut out);
-        match env.step_targets(&out) {
+        let command = match perturbation.as_deref_mut() {
+            Some(p) => p.command(&out, &start),
+            None => out,
+        };
+        match env.step_targets(&command) {
             Ok(r) => {
                 after_step(env, &r);
                 if r.done {

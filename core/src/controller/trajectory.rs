@@ -39,7 +39,18 @@ impl DrawerTrajectory {
     /// The path for the scene of `cfg`: the handle's position comes from the
     /// cabinet URDF and the scene poses; `start` is the TCP's start pose.
     pub fn new(cfg: &TaskConfig, ik: &IkBaselineConfig, start: Isometry3<f64>) -> Result<Self> {
-        let handle_world = drawer_grasp_world(cfg)?;
+        Ok(Self::with_handle(cfg, ik, start, drawer_grasp_world(cfg)?))
+    }
+
+    /// [`DrawerTrajectory::new`] with the drawer grasp point
+    /// ([`drawer_grasp_world`], world frame, m) already known: no file read,
+    /// no allocation (a controller's reset on the control thread).
+    pub fn with_handle(
+        cfg: &TaskConfig,
+        ik: &IkBaselineConfig,
+        start: Isometry3<f64>,
+        handle_world: Vector3<f64>,
+    ) -> Self {
         let base = cfg.scene.robot_base.isometry();
         let cabinet = cfg.scene.cabinet_base.isometry();
         let handle = base.inverse_transform_point(&handle_world.into());
@@ -57,7 +68,7 @@ impl DrawerTrajectory {
         let t2 = t1 + ik.approach_s;
         let t3 = t2 + ik.close_s;
         let t4 = t3 + ik.pull_s;
-        Ok(Self {
+        Self {
             start,
             pregrasp: back(ik.pregrasp_back_m),
             grasp,
@@ -65,7 +76,7 @@ impl DrawerTrajectory {
             t: [t1, t2, t3, t4],
             finger_open: ik.finger_open_m,
             finger_closed: ik.finger_closed_m,
-        })
+        }
     }
 
     /// The phase at time `t` (s).

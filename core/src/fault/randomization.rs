@@ -36,6 +36,12 @@ pub enum FaultMode {
     SecondHalf,
     /// The authors' intermittent pattern (`random`).
     Intermittent,
+    /// Fault active until the switch step, then the joint works (the paper's
+    /// "works second half"; not in the authors' training mix).
+    FirstHalf,
+    /// A fault that strikes during the motion and stays
+    /// ([`FaultSchedule::onset`]; not in the authors' training mix).
+    Onset,
 }
 
 impl FaultMode {
@@ -48,6 +54,8 @@ impl FaultMode {
             FaultMode::Always => Some(FaultSchedule::Always),
             FaultMode::SecondHalf => Some(FaultSchedule::SecondHalf { switch }),
             FaultMode::Intermittent => Some(FaultSchedule::Intermittent),
+            FaultMode::FirstHalf => Some(FaultSchedule::FirstHalf { switch }),
+            FaultMode::Onset => Some(FaultSchedule::onset()),
         }
     }
 }
@@ -66,6 +74,10 @@ pub struct ModeWeights {
     pub second_half: f64,
     /// Weight of [`FaultMode::Intermittent`].
     pub intermittent: f64,
+    /// Weight of [`FaultMode::FirstHalf`] (default 0: not the authors').
+    pub first_half: f64,
+    /// Weight of [`FaultMode::Onset`] (default 0: not the authors').
+    pub onset: f64,
 }
 
 impl Default for ModeWeights {
@@ -75,17 +87,32 @@ impl Default for ModeWeights {
             always: 1.0,
             second_half: 1.0,
             intermittent: 1.0,
+            first_half: 0.0,
+            onset: 0.0,
         }
     }
 }
 
 impl ModeWeights {
-    fn pairs(&self) -> [(FaultMode, f64, &'static str); 4] {
+    /// Every schedule of the evaluation and no fault, each equally likely.
+    pub const EVERY_SCHEDULE: Self = Self {
+        working: 1.0,
+        always: 1.0,
+        second_half: 1.0,
+        intermittent: 1.0,
+        first_half: 1.0,
+        onset: 1.0,
+    };
+
+    // The authors' four first, so that their default draws are unchanged.
+    fn pairs(&self) -> [(FaultMode, f64, &'static str); 6] {
         [
             (FaultMode::Working, self.working, "working"),
             (FaultMode::Always, self.always, "always"),
             (FaultMode::SecondHalf, self.second_half, "second_half"),
             (FaultMode::Intermittent, self.intermittent, "intermittent"),
+            (FaultMode::FirstHalf, self.first_half, "first_half"),
+            (FaultMode::Onset, self.onset, "onset"),
         ]
     }
 }
@@ -215,10 +242,13 @@ fn invalid(field: impl Into<String>, value: impl ToString, reason: &str) -> Core
 }
 
 impl FaultRandomization {
-    /// The authors' setup generalised to every arm joint and the four models
-    /// (`stuck_at: 0.0`, `locked`, `limp`, `weak` in [0, 0.5]).
+    /// The authors' setup generalised to every arm joint, the four models
+    /// (`stuck_at: 0.0`, `locked`, `limp`, `weak` in [0, 0.5]) and every
+    /// schedule of the evaluation (the paper's four, `first_half` and
+    /// `onset`) besides no fault, each mode equally likely.
     pub fn all_joints_all_models() -> Self {
         Self {
+            weights: ModeWeights::EVERY_SCHEDULE,
             joints: (0..ARM_JOINTS).collect(),
             models: vec![
                 ModelChoice::StuckAt(0.0),
@@ -413,6 +443,7 @@ mod tests {
                 always: 0.0,
                 second_half: 0.0,
                 intermittent: 2.0,
+                ..Default::default()
             },
             ..Default::default()
         };
@@ -432,10 +463,12 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let mut joints = [false; ARM_JOINTS];
         let mut kinds = [false; 4];
+        let mut schedules = std::collections::BTreeSet::new();
         for _ in 0..2000 {
             if let Some((j, f)) = r.sample(&mut rng) {
                 joints[j] = true;
                 f.validate().unwrap();
+                schedules.insert(f.schedule.name());
                 kinds[match f.model {
                     FaultModel::StuckAt(v) => {
                         assert_eq!(v, 0.0);
@@ -451,6 +484,15 @@ mod tests {
             }
         }
         assert!(joints.iter().all(|&x| x) && kinds.iter().all(|&x| x));
+        let want: std::collections::BTreeSet<_> = [
+            "always",
+            "first_half",
+            "second_half",
+            "intermittent",
+            "onset",
+        ]
+        .into();
+        assert_eq!(schedules, want);
     }
 
     #[test]
@@ -466,7 +508,7 @@ mod tests {
     #[test]
     fn yaml_config_parses_with_defaults() {
         let r: FaultRandomization = serde_yaml::from_str(
-            "joints: [0, 1, 2, 3, 4, 5, 6]\nmodels: [ { stuck_at: 0.0 }, locked, limp, { weak: { min: 0.0, max: 0.5 } } ]\n",
+            "weights: { first_half: 1, onset: 1 }\njoints: [0, 1, 2, 3, 4, 5, 6]\nmodels: [ { stuck_at: 0.0 }, locked, limp, { weak: { min: 0.0, max: 0.5 } } ]\n",
         )
         .unwrap();
         assert_eq!(r, FaultRandomization::all_joints_all_models());
@@ -531,6 +573,8 @@ mod tests {
             always: 0.0,
             second_half: 0.0,
             intermittent: 0.0,
+            first_half: 0.0,
+            onset: 0.0,
         };
         assert_eq!(
             field(FaultRandomization {

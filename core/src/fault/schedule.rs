@@ -122,6 +122,19 @@ impl FaultSchedule {
         "onset",
     ];
 
+    /// Its YAML name (one of [`FaultSchedule::NAMES`]).
+    pub const fn name(&self) -> &'static str {
+        match self {
+            FaultSchedule::Always => "always",
+            FaultSchedule::FirstHalf { .. } => "first_half",
+            FaultSchedule::SecondHalf { .. } => "second_half",
+            FaultSchedule::Intermittent => "intermittent",
+            FaultSchedule::IntermittentDwell { .. } => "intermittent_dwell",
+            FaultSchedule::Window { .. } => "window",
+            FaultSchedule::Onset { .. } => "onset",
+        }
+    }
+
     /// [`FaultSchedule::FirstHalf`] with the authors' switch step 255.
     pub const fn first_half() -> Self {
         FaultSchedule::FirstHalf {

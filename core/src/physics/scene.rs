@@ -152,10 +152,21 @@ impl PandaScene {
     pub fn new(cfg: &TaskConfig) -> Result<Self> {
         let robot_path = cfg.robot_urdf_path();
         let cabinet_path = cfg.cabinet_urdf_path();
-        let robot_urdf = urdf::load(&robot_path)?;
+        let mut robot_urdf = urdf::load(&robot_path)?;
         let cabinet_urdf = urdf::load(&cabinet_path)?;
-        let kinematics =
-            ArmKinematics::from_urdf(&robot_urdf, &cfg.robot.base_link, &cfg.robot.tcp_link)?;
+        // A perturbed world (crate::perturb): the drives' model and the
+        // physics may carry other masses than the URDF's.
+        let changes = cfg.world_changes;
+        let kinematics = if changes.model_mass == 1.0 {
+            ArmKinematics::from_urdf(&robot_urdf, &cfg.robot.base_link, &cfg.robot.tcp_link)?
+        } else {
+            let mut model = robot_urdf.clone();
+            scale_masses(&mut model, changes.model_mass);
+            ArmKinematics::from_urdf(&model, &cfg.robot.base_link, &cfg.robot.tcp_link)?
+        };
+        if changes.link_mass != 1.0 {
+            scale_masses(&mut robot_urdf, changes.link_mass);
+        }
 
         let mut world = PhysicsWorld::new();
         let s = &cfg.scene;
@@ -281,7 +292,10 @@ impl PandaScene {
                 max_effort: dj.limit.effort,
             },
         );
-        let (runner_damping, runner_friction) = dj.dynamics;
+        let (runner_damping, runner_friction) = (
+            dj.dynamics.0 * changes.drawer_damping,
+            dj.dynamics.1 * changes.drawer_friction,
+        );
 
         // Drive armature, no artificial joint damping on the arm (the PD damps it).
         {
@@ -710,6 +724,24 @@ impl PandaScene {
     /// Whether the physics produced a non-finite velocity since the last reset.
     pub fn went_non_finite(&self) -> bool {
         self.non_finite
+    }
+}
+
+/// Every link's mass and inertia × `k` (a perturbed world's robot).
+fn scale_masses(robot: &mut urdf_rs::Robot, k: f64) {
+    for link in &mut robot.links {
+        let i = &mut link.inertial;
+        i.mass.value *= k;
+        for x in [
+            &mut i.inertia.ixx,
+            &mut i.inertia.ixy,
+            &mut i.inertia.ixz,
+            &mut i.inertia.iyy,
+            &mut i.inertia.iyz,
+            &mut i.inertia.izz,
+        ] {
+            *x *= k;
+        }
     }
 }
 

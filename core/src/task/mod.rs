@@ -10,8 +10,8 @@ mod reward;
 mod stats;
 mod version;
 
-pub use action::{apply_action, ACTION_DIM};
-pub use observation::{build_observation, TaskFrames, OBS_DIM};
+pub use action::{apply_action, apply_residual, ActionInterface, ResidualAction, ACTION_DIM};
+pub use observation::{build_observation, ObservationTerm, TaskFrames, OBS_DIM, OBS_TERMS};
 pub use observation_model::ObservationModel;
 pub use reward::{compute_reward, is_grasping, RewardTerms};
 pub use stats::EpisodeStats;

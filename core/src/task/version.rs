@@ -38,6 +38,14 @@ pub fn fnv1a64(bytes: &[u8]) -> u64 {
 /// `success` sections, then of its robot URDF, then of its cabinet URDF
 /// (each parsed), separated by a NUL byte.
 pub fn task_version(cfg: &TaskConfig) -> Result<String> {
+    if cfg.perturbed {
+        return Err(CoreError::InvalidValue {
+            field: "task version".into(),
+            value: "a perturbed task".into(),
+            reason: "a perturbed world is not a task a policy can be trained on or checked against"
+                .into(),
+        });
+    }
     let mut interface =
         serde_json::to_value(cfg).map_err(|e| not_serialisable("task config", &e))?;
     if let Some(sections) = interface.as_object_mut() {

@@ -22,7 +22,8 @@ string scenario
 uint64 seed
 # "realtime" (the sim steps on its own clock) or "lockstep" (one step per command).
 string stepping_mode
-# Whether the command watchdog holds the arm at its last targets (no fresh command in time).
+# Whether the command watchdog holds the arm where it is, every joint at its current position (no
+# fresh command within watchdog_timeout_s; stream commands, e.g. ros2 topic pub -r 60).
 bool held_by_watchdog
 # Every configured fault, with whether it acts at this step.
 FaultStatus[] faults

@@ -34,26 +34,26 @@
 //!     -p controller:=ik-closed-loop -p control_rate_hz:=1000
 //! ```
 
-use std::{
-    sync::Arc,
-    time::{Duration, Instant},
-};
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
-use ftc_core::{config::TaskConfig, controller::IkMode};
+use ftc_core::controller::IkMode;
+use ftc_nodes::task::{load_task, task_file, TASK};
 use ftc_nodes::{
     composed::ComposedLoop,
-    diagnostics::{KeyId, StatusId},
-    msgs::diagnostic_msgs::DiagnosticArray,
-    names::{self, panda_sim},
-    qos,
-    ros2_client::{NodeOptions, ParameterValue},
     sim::{
         endpoints::{warn_failed, SimPublishers, SimServices},
         micros,
         params::realtime_parameters,
         LatencyHistogram, LatencyReport, PandaSim, SimSettings,
     },
+};
+use ftc_ros::{
+    diagnostics::{KeyId, StatusId},
+    msgs::diagnostic_msgs::DiagnosticArray,
+    names::{self, panda_sim},
+    qos,
+    ros2_client::{NodeOptions, ParameterValue},
     DiagnosticsBuilder, Level, ParamSpec, ParamTable, RosArgs, RosNode, RosPublisher, ShutdownFlag,
 };
 
@@ -82,13 +82,19 @@ fn controller_parameters() -> ParamTable {
             )),
         })
         .read_only()
-        .describe("the controller: an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle, ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle) or the path of a trained policy (*.onnx, checked against assets/task.yaml)")])
+        .describe("the controller: an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle, ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle) or the path of a trained policy (*.onnx, checked against the task file)")])
     .expect("the controller parameter table is valid")
 }
 
 fn main() -> anyhow::Result<()> {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let (own_args, ros_args) = RosArgs::from_process()?;
+    // Parameter files may address either node by its name.
+    let (own_args, mut ros_args) = RosArgs::split(std::env::args())?;
+    ros_args.resolve_params_files(&[
+        panda_sim::NODE,
+        names::ik_baseline::NODE,
+        names::ppo_policy::NODE,
+    ]);
+    ftc_ros::init_logging(&ros_args, "warn");
     let (sim_table, ctl_table) = (realtime_parameters(), controller_parameters());
     match own_args.get(1).map(String::as_str) {
         None => {}
@@ -120,7 +126,7 @@ fn main() -> anyhow::Result<()> {
     let settings = SimSettings::from_params(&sim_params)?;
     let controller_name = ctl_params.string(CONTROLLER).unwrap_or_default();
 
-    let cfg = Arc::new(TaskConfig::shipped().context("loading the task (assets/task.yaml)")?);
+    let cfg = load_task(&task_file(&sim_params.string(TASK).expect("declared")))?;
     let controller_node_name = if controller_name.ends_with(".onnx") {
         names::ppo_policy::NODE
     } else {
@@ -135,7 +141,7 @@ fn main() -> anyhow::Result<()> {
         .sibling(namespace, controller_node_name, ctl_options)
         .context("creating the controller's node")?;
     let mut out = Outputs {
-        sim: SimPublishers::new(&mut sim_node)?,
+        sim: SimPublishers::new(&mut sim_node, lp.sim())?,
         controller_diagnostics: ctl_node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
         controller_status: ControllerStatus::new(&ctl_node.fully_qualified_name()),
         last_diagnostics: Instant::now(),

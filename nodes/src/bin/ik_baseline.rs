@@ -44,14 +44,12 @@ use std::{
 };
 
 use anyhow::{bail, Context as _};
-use ftc_core::{
-    config::TaskConfig,
-    controller::{IkBaseline, IkBaselineConfig, IkMode},
+use ftc_core::controller::{IkBaseline, IkBaselineConfig, IkMode};
+use ftc_nodes::control::{
+    node_main, CommandOutput, ControlLoop, ControllerInputs, Dispatch, LoopStatus, JOINTS,
 };
-use ftc_nodes::{
-    control::{
-        node_main, CommandOutput, ControlLoop, ControllerInputs, Dispatch, LoopStatus, JOINTS,
-    },
+use ftc_nodes::task::{load_task, task_file, task_param, TASK};
+use ftc_ros::{
     diagnostics::{KeyId, StatusId},
     msgs::diagnostic_msgs::DiagnosticArray,
     names, qos,
@@ -63,12 +61,13 @@ use smol::{future::FutureExt as _, stream::StreamExt as _};
 fn parameters() -> ParamTable {
     ParamTable::new(vec![
         ParamSpec::string("mode", "ik")
-            .one_of(&ftc_nodes::launch::IK_MODES)
+            .one_of(&IkMode::NAMES)
             .read_only()
             .describe("which IK controller: the paper's open-loop plan (ik), resolved-rate closed loop, fault-aware (detects a failed joint itself), or fault-aware told the faults by the simulator (oracle: the fault flags of each step's episode status; analysis only)"),
         ParamSpec::double("diagnostics_period_s", 0.5)
             .range(0.01, 60.0)
             .describe("period of the /diagnostics status, in s (wall clock); a change of the declared failed joints is published at once"),
+        task_param(),
     ])
     .expect("the ik_baseline parameter table is valid")
 }
@@ -222,7 +221,7 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
     let diag_period =
         Duration::from_secs_f64(params.f64("diagnostics_period_s").expect("declared"));
 
-    let task = Arc::new(TaskConfig::shipped().context("loading the task")?);
+    let task = load_task(&task_file(&params.string(TASK).expect("declared")))?;
     if task.joint_names() != JOINTS {
         bail!(
             "the task's joints {:?} are not the ones this node reads ({JOINTS:?})",
@@ -292,11 +291,9 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use ftc_core::physics::NUM_JOINTS;
-    use ftc_nodes::{
-        control::{ArmSample, Decision, StatusSample},
-        msgs::{builtin_interfaces::Time, diagnostic_msgs::DiagnosticStatus},
-    };
+    use ftc_core::{config::TaskConfig, physics::NUM_JOINTS};
+    use ftc_nodes::control::{ArmSample, Decision, StatusSample};
+    use ftc_ros::msgs::{builtin_interfaces::Time, diagnostic_msgs::DiagnosticStatus};
 
     use super::*;
 

@@ -28,7 +28,7 @@
 //! line: the sense→act latency of the whole run (publish of a state → the
 //! first command after it) with its quantiles, missed cycles and overruns,
 //! which `scripts/bench_latency.sh` reads. Service answers are cut to
-//! [`ftc_nodes::MAX_RESPONSE_MESSAGE`] bytes (a fragmented DDS reply
+//! [`ftc_ros::MAX_RESPONSE_MESSAGE`] bytes (a fragmented DDS reply
 //! does not reach rclpy clients).
 //!
 //! ```text
@@ -37,22 +37,23 @@
 //! ```
 
 use std::{
-    sync::Arc,
+    process::ExitCode,
     time::{Duration, Instant},
 };
 
-use anyhow::{bail, Context as _};
-use ftc_core::config::TaskConfig;
-use ftc_nodes::{
+use anyhow::Context as _;
+use ftc_nodes::control::node_main;
+use ftc_nodes::sim::{
+    endpoints::{warn_failed, SimPublishers, SimServices},
+    params::parameters,
+    CommandOutcome, JointCommand, LatencyReport, PandaSim, SimSettings, SteppingMode,
+};
+use ftc_nodes::task::{load_task, task_file, TASK};
+use ftc_ros::{
     names::panda_sim,
     qos,
     ros2_client::{NodeOptions, Subscription},
-    sim::{
-        endpoints::{warn_failed, SimPublishers, SimServices},
-        params::parameters,
-        CommandOutcome, JointCommand, LatencyReport, PandaSim, SimSettings, SteppingMode,
-    },
-    RosArgs, RosNode, ShutdownFlag,
+    ParamTable, RosArgs, RosNode, ShutdownFlag,
 };
 
 /// Longest wait without looking at services, parameters and the shutdown flag.
@@ -67,29 +68,20 @@ const MAX_COMMANDS_PER_PASS: usize = 64;
 /// [`POLL`] plus a few steps).
 const SLOW_PASS: Duration = Duration::from_millis(100);
 
-fn main() -> anyhow::Result<()> {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let (own_args, ros_args) = RosArgs::from_process()?;
-    let table = parameters();
-    match own_args.get(1).map(String::as_str) {
-        None => {}
-        Some("-h" | "--help") => {
-            println!(
-                "panda_sim: the simulated Panda as a ROS 2 node.\n\n\
-                 Usage: panda_sim [--ros-args -p NAME:=VALUE ...]\n\nParameters:\n{}",
-                table.help()
-            );
-            return Ok(());
-        }
-        Some(_) => bail!(
-            "unexpected arguments {:?}; use --ros-args -p NAME:=VALUE (see --help)",
-            &own_args[1..]
-        ),
-    }
+fn main() -> ExitCode {
+    node_main(
+        panda_sim::NODE,
+        "the simulated Panda (physics and nine joint drivers) as a ROS 2 node",
+        parameters(),
+        run,
+    )
+}
+
+fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
     let (options, params) = table.install(NodeOptions::new(), &ros_args.parameters)?;
     let settings = SimSettings::from_params(&params)?;
 
-    let cfg = Arc::new(TaskConfig::shipped().context("loading the task (assets/task.yaml)")?);
+    let cfg = load_task(&task_file(&params.string(TASK).expect("declared")))?;
     let mut sim = PandaSim::new(cfg, &settings).with_context(|| {
         format!(
             "starting the simulation with scenario {:?}",
@@ -100,7 +92,7 @@ fn main() -> anyhow::Result<()> {
     let mut node =
         RosNode::from_env("/", panda_sim::NODE, &ros_args, options).context("creating the node")?;
     let mut out = Outputs {
-        publishers: SimPublishers::new(&mut node)?,
+        publishers: SimPublishers::new(&mut node, &sim)?,
         last_state: Instant::now(),
         last_diagnostics: Instant::now(),
     };

@@ -61,13 +61,14 @@ use ftc_core::{
     config::TaskConfig,
     controller::{Controller as _, IkBaseline, IkBaselineConfig, IkMode},
 };
-use ftc_nodes::{
-    control::{
-        node_main,
-        swap::{active_policy_msg, load_policy},
-        Active, CommandOutput, ControlLoop, ControllerInputs, Dispatch, Handled, LoopStatus,
-        Prepared, SwapWorker, Switchable, CONTROLLER_CHOICES, JOINTS,
-    },
+use ftc_nodes::control::{
+    node_main,
+    swap::{active_policy_msg, load_policy},
+    Active, CommandOutput, ControlLoop, ControllerInputs, Dispatch, Handled, LoopStatus, Prepared,
+    SwapWorker, Switchable, CONTROLLER_CHOICES, JOINTS,
+};
+use ftc_nodes::task::{load_task, task_file_from_overrides, task_param};
+use ftc_ros::{
     diagnostics::{KeyId, StatusId},
     msgs::{
         builtin_interfaces::Time,
@@ -117,6 +118,7 @@ fn parameters() -> ParamTable {
         ParamSpec::double(DIAGNOSTICS_PERIOD_S, 0.5)
             .range(0.01, 60.0)
             .describe("period of the /diagnostics status, in s (wall clock); changes of what runs are published at once"),
+        task_param(),
     ])
     .expect("the ppo_policy parameter table is valid")
 }
@@ -215,13 +217,204 @@ fn main() -> ExitCode {
     )
 }
 
+/// What `/ppo_policy` does between two events, apart from DDS: the control
+/// loop over the switchable controller, the policy loader, the `ik` plans
+/// made off the control thread, and the `active_policy` message. Each
+/// handler says whether what runs changed (worth announcing at once).
+struct PolicyNode {
+    lp: ControlLoop<Switchable>,
+    worker: SwapWorker<Tag>,
+    active_msg: SharedBuffer<ActivePolicy>,
+    task: Arc<TaskConfig>,
+    ik: IkBaselineConfig,
+    /// The `ik` mode's plans, made on a thread of their own.
+    planned_tx: smol::channel::Sender<Box<IkBaseline>>,
+    /// The controller asked for last (a planned `ik` arrives later).
+    wanted: Active,
+    /// The last inputs were not finite: hold targets go out.
+    holding: bool,
+    swaps: u64,
+    swaps_refused: u64,
+    last_refusal: String,
+}
+
+impl PolicyNode {
+    /// The node running `first` (the policy is `policy`, checked against
+    /// `task` of version `task_version`).
+    fn new(
+        policy: Box<ftc_policy::PolicyController>,
+        first: Active,
+        task: Arc<TaskConfig>,
+        task_version: String,
+        planned_tx: smol::channel::Sender<Box<IkBaseline>>,
+    ) -> anyhow::Result<Self> {
+        let active_msg = SharedBuffer::new(active_policy_msg(&policy));
+        let ik = IkBaselineConfig::shipped().context("loading the IK settings")?;
+        let mut controller = Switchable::new(policy, &task, &ik)?;
+        controller.select(first);
+        let worker = SwapWorker::<Tag>::spawn(Arc::clone(&task), task_version)
+            .context("starting the policy loader thread")?;
+        let mut node = Self {
+            lp: ControlLoop::new(controller, false),
+            worker,
+            active_msg,
+            task,
+            ik,
+            planned_tx,
+            wanted: first,
+            holding: false,
+            swaps: 0,
+            swaps_refused: 0,
+            last_refusal: String::new(),
+        };
+        node.stamp_active();
+        Ok(node)
+    }
+
+    /// Stamps `active_policy` with now and what runs (`hold`, or the
+    /// controller's name).
+    fn stamp_active(&mut self) {
+        let m = self.active_msg.get_mut();
+        m.since = wall_now();
+        m.controller.clear();
+        m.controller.push_str(if self.holding {
+            "hold"
+        } else {
+            self.lp.controller().active().name()
+        });
+    }
+
+    /// An accepted parameter change.
+    fn on_parameter(&mut self, name: &str, value: ParameterValue) -> bool {
+        match (name, value) {
+            (CONTROLLER, ParameterValue::String(s)) => {
+                let Some(a) = Active::parse(&s) else {
+                    return false;
+                };
+                self.wanted = a;
+                match (a, self.lp.last_position()) {
+                    (Active::Ik(IkMode::Planned), Some(q))
+                        if self.lp.controller().active() != a =>
+                    {
+                        // Plan from the pose measured now, on a thread.
+                        let (q, tx) = (*q, self.planned_tx.clone());
+                        let (task, ik) = (Arc::clone(&self.task), self.ik.clone());
+                        std::thread::spawn(move || {
+                            match IkBaseline::new(IkMode::Planned, ik, task) {
+                                Ok(mut c) => {
+                                    c.reset(&q);
+                                    let _ = tx.send_blocking(Box::new(c));
+                                }
+                                Err(e) => log::error!("the ik mode cannot start: {e}"),
+                            }
+                        });
+                        false
+                    }
+                    _ => {
+                        let switched = self.lp.controller_mut().select(a);
+                        if switched {
+                            self.lp.switched();
+                            log::info!("controller switched to {s}");
+                        }
+                        switched
+                    }
+                }
+            }
+            (POLICY_PATH, ParameterValue::String(path)) => {
+                if let Err((_, e)) = self.worker.request(Tag::Parameter, path) {
+                    log::error!("policy_path not loaded: {e}");
+                }
+                false
+            }
+            (DIAGNOSTICS_PERIOD_S, _) => false,
+            (n, v) => {
+                log::debug!("parameter {n} = {v:?}");
+                false
+            }
+        }
+    }
+
+    /// The loader finished a request: the swap (a pointer move between two
+    /// ticks), or its refusal. Returns whether what runs changed, and the
+    /// service answer to send, if a service call asked.
+    fn on_prepared(
+        &mut self,
+        p: Prepared<Tag>,
+    ) -> (bool, Option<(RmwRequestId, SwapPolicyResponse)>) {
+        let response = p.response;
+        let swapped = match (p.controller, p.active) {
+            (Some(new), Some(msg)) => {
+                let old = self.lp.controller_mut().replace_policy(new);
+                self.worker.retire(old);
+                *self.active_msg.get_mut() = msg;
+                self.stamp_active();
+                self.swaps += 1;
+                log::info!("{}", response.message);
+                true
+            }
+            _ => {
+                self.swaps_refused += 1;
+                log::warn!("{}", response.message);
+                self.last_refusal.clear();
+                self.last_refusal.push_str(&response.message);
+                false
+            }
+        };
+        let answer = match p.tag {
+            Tag::Service(id) => Some((id, response)),
+            Tag::Parameter => None,
+        };
+        (swapped, answer)
+    }
+
+    /// A planned `ik` controller is ready: switched in if still wanted.
+    fn on_planned(&mut self, c: Box<IkBaseline>) -> bool {
+        if self.wanted != Active::Ik(IkMode::Planned) {
+            return false; // another controller was asked for since
+        }
+        let old = self.lp.controller_mut().install_ik(c);
+        self.lp.controller_mut().select(self.wanted);
+        self.lp.switched_prepared();
+        drop(old);
+        log::info!("controller switched to ik");
+        true
+    }
+
+    /// What the dispatcher did with an input: a hold starting or ending
+    /// changes what runs.
+    fn on_handled(&mut self, handled: Handled) -> bool {
+        match handled {
+            Handled::Held if !self.holding => {
+                self.holding = true;
+                true
+            }
+            Handled::Commanded if self.holding => {
+                self.holding = false;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// A `swap_policy` call: handed to the loader (answered when it is
+    /// done), or the refusal to send now if it cannot take the request.
+    fn on_swap_request(&mut self, id: RmwRequestId, path: String) -> Option<SwapPolicyResponse> {
+        self.worker
+            .request(Tag::Service(id), path)
+            .err()
+            .map(|(_, e)| SwapPolicyResponse {
+                success: false,
+                message: format!("refused; the running policy continues: {e}"),
+                content_hash: String::new(),
+            })
+    }
+}
+
 fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
-    // The same task file and version as `ftc episode` uses.
-    let task_file = ftc_core::assets::asset("task.yaml");
-    let task = Arc::new(
-        TaskConfig::from_file(&task_file)
-            .with_context(|| format!("loading the task {}", task_file.display()))?,
-    );
+    // The task file and version the policies are checked against, read
+    // before the table is installed: its checks of `policy_path` need them.
+    let task_file = task_file_from_overrides(&ros_args.parameters);
+    let task = load_task(&task_file)?;
     let task_version = ftc_policy::task_version_of_file(&task_file)?;
     if task.joint_names() != JOINTS {
         bail!(
@@ -240,15 +433,8 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
 
     let policy = load_policy(std::path::Path::new(&policy_path), &task, &task_version)
         .with_context(|| format!("loading the policy {policy_path}"))?;
-    let mut active_msg = SharedBuffer::new(active_policy_msg(&policy));
-    let ik = IkBaselineConfig::shipped().context("loading the IK settings")?;
-    let mut controller = Switchable::new(Box::new(policy), &task, &ik)?;
-    // The `ik` mode's plans, made off the control thread.
     let (planned_tx, planned_rx) = smol::channel::bounded::<Box<IkBaseline>>(1);
-    let mut wanted = first;
-    controller.select(first);
-    let worker = SwapWorker::<Tag>::spawn(Arc::clone(&task), task_version)
-        .context("starting the policy loader thread")?;
+    let mut pn = PolicyNode::new(Box::new(policy), first, task, task_version, planned_tx)?;
 
     let mut node =
         RosNode::from_env("/", endpoints::NODE, &ros_args, options).context("creating the node")?;
@@ -262,13 +448,7 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
     node.start_spinner()?;
     let shutdown = ShutdownFlag::install()?;
 
-    {
-        let m = active_msg.get_mut();
-        m.since = wall_now();
-        m.controller.clear();
-        m.controller.push_str(first.name());
-    }
-    if let Err(e) = active_pub.publish(&active_msg) {
+    if let Err(e) = active_pub.publish(&pn.active_msg) {
         log::warn!("{e}");
     }
     println!(
@@ -276,65 +456,28 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
         node.fully_qualified_name(),
         node.domain_id(),
         first.name(),
-        active_msg.get().path,
-        active_msg.get().content_hash
+        pn.active_msg.get().path,
+        pn.active_msg.get().content_hash
     );
 
-    let node_name = endpoints::NODE;
-    let mut lp = ControlLoop::new(controller, false);
-    let mut diag = Diagnostics::new(node_name);
+    let mut diag = Diagnostics::new(endpoints::NODE);
     let mut last_diag_at: Option<Instant> = None;
     let mut tick = smol::Timer::interval(Duration::from_millis(100));
-    let mut holding = false;
-    let (mut swaps, mut swaps_refused) = (0_u64, 0_u64);
-    let mut last_refusal = String::new();
+    let answer = |id, resp| {
+        if let Err(e) = ftc_ros::send_response(&swap, id, resp) {
+            log::warn!("could not answer swap_policy: {e}");
+        }
+    };
 
     smol::block_on(async {
         while !shutdown.requested() {
-            let mut announce = false;
             // Parameters, between two ticks.
+            let mut announce = false;
             for (name, value) in params.take_changes() {
-                match (name.as_str(), value) {
-                    (CONTROLLER, ParameterValue::String(s)) => {
-                        let Some(a) = Active::parse(&s) else { continue };
-                        wanted = a;
-                        match (a, lp.last_position()) {
-                            (Active::Ik(IkMode::Planned), Some(q))
-                                if lp.controller().active() != a =>
-                            {
-                                // Plan from the pose measured now, on a thread.
-                                let (q, tx) = (*q, planned_tx.clone());
-                                let (task, ik) = (Arc::clone(&task), ik.clone());
-                                std::thread::spawn(move || {
-                                    match IkBaseline::new(IkMode::Planned, ik, task) {
-                                        Ok(mut c) => {
-                                            c.reset(&q);
-                                            let _ = tx.send_blocking(Box::new(c));
-                                        }
-                                        Err(e) => log::error!("the ik mode cannot start: {e}"),
-                                    }
-                                });
-                            }
-                            _ => {
-                                if lp.controller_mut().select(a) {
-                                    lp.switched();
-                                    announce = true;
-                                    log::info!("controller switched to {s}");
-                                }
-                            }
-                        }
-                    }
-                    (POLICY_PATH, ParameterValue::String(path)) => {
-                        if let Err((_, e)) = worker.request(Tag::Parameter, path) {
-                            log::error!("policy_path not loaded: {e}");
-                        }
-                    }
-                    (DIAGNOSTICS_PERIOD_S, _) => {}
-                    (n, v) => log::debug!("parameter {n} = {v:?}"),
-                }
+                announce |= pn.on_parameter(&name, value);
             }
 
-            let prepared = async { Event::Prepared(worker.next().await) };
+            let prepared = async { Event::Prepared(pn.worker.next().await) };
             let planned = async {
                 match planned_rx.recv().await {
                     Ok(c) => Event::Planned(c),
@@ -362,72 +505,20 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
 
             match event {
                 Event::Prepared(p) => {
-                    let mut response = p.response;
-                    match (p.controller, p.active) {
-                        (Some(new), Some(mut msg)) => {
-                            // The swap: a pointer move between two ticks.
-                            let old = lp.controller_mut().replace_policy(new);
-                            worker.retire(old);
-                            msg.since = wall_now();
-                            msg.controller.clear();
-                            msg.controller.push_str(if holding {
-                                "hold"
-                            } else {
-                                lp.controller().active().name()
-                            });
-                            *active_msg.get_mut() = msg;
-                            swaps += 1;
-                            announce = true;
-                            log::info!("{}", response.message);
-                        }
-                        _ => {
-                            swaps_refused += 1;
-                            log::warn!("{}", response.message);
-                            last_refusal.clear();
-                            last_refusal.push_str(&response.message);
-                        }
-                    }
-                    if let Tag::Service(id) = p.tag {
-                        if let Err(e) =
-                            ftc_nodes::send_response(&swap, id, std::mem::take(&mut response))
-                        {
-                            log::warn!("could not answer swap_policy: {e}");
-                        }
+                    let (swapped, reply) = pn.on_prepared(p);
+                    announce |= swapped;
+                    if let Some((id, resp)) = reply {
+                        answer(id, resp);
                     }
                 }
-                Event::Planned(c) if wanted == Active::Ik(IkMode::Planned) => {
-                    // The switch: a pointer move between two ticks.
-                    let old = lp.controller_mut().install_ik(c);
-                    lp.controller_mut().select(wanted);
-                    lp.switched_prepared();
-                    announce = true;
-                    drop(old);
-                    log::info!("controller switched to ik");
+                Event::Planned(c) => announce |= pn.on_planned(c),
+                Event::Input(i) => {
+                    let handled = dispatch.handle(&mut pn.lp, i);
+                    announce |= pn.on_handled(handled);
                 }
-                Event::Planned(_) => {} // another controller was asked for since
-                Event::Input(i) => match dispatch.handle(&mut lp, i) {
-                    Handled::Held if !holding => {
-                        holding = true;
-                        announce = true;
-                    }
-                    Handled::Commanded if holding => {
-                        holding = false;
-                        announce = true;
-                    }
-                    _ => {}
-                },
                 Event::Swap(Ok((id, req))) => {
-                    // Answered when the worker is done (Event::Prepared), or
-                    // now if it cannot take the request.
-                    if let Err((_, e)) = worker.request(Tag::Service(id), req.path) {
-                        let resp = SwapPolicyResponse {
-                            success: false,
-                            message: format!("refused; the running policy continues: {e}"),
-                            content_hash: String::new(),
-                        };
-                        if let Err(e) = ftc_nodes::send_response(&swap, id, resp) {
-                            log::warn!("could not answer swap_policy: {e}");
-                        }
+                    if let Some(refusal) = pn.on_swap_request(id, req.path) {
+                        answer(id, refusal);
                     }
                 }
                 Event::Swap(Err(e)) => log::warn!("could not read a swap_policy request: {e}"),
@@ -435,26 +526,19 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
             }
 
             if announce {
-                let m = active_msg.get_mut();
-                m.since = wall_now();
-                m.controller.clear();
-                m.controller.push_str(if holding {
-                    "hold"
-                } else {
-                    lp.controller().active().name()
-                });
-                if let Err(e) = active_pub.publish(&active_msg) {
+                pn.stamp_active();
+                if let Err(e) = active_pub.publish(&pn.active_msg) {
                     log::warn!("{e}");
                 }
             }
             let due = last_diag_at.is_none_or(|t| t.elapsed() >= diag_period);
             if due || announce {
                 diag.update(
-                    &lp,
+                    &pn.lp,
                     &dispatch,
-                    active_msg.get(),
-                    (swaps, swaps_refused),
-                    &last_refusal,
+                    pn.active_msg.get(),
+                    (pn.swaps, pn.swaps_refused),
+                    &pn.last_refusal,
                 );
                 if let Err(e) = diag_pub.publish(diag.builder.buffer()) {
                     log::warn!("{e}");
@@ -465,13 +549,77 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
     });
 
     println!(
-        "ppo_policy stopping: {} commands sent ({} dropped), {} holds, {swaps} swaps ({swaps_refused} refused)",
+        "ppo_policy stopping: {} commands sent ({} dropped), {} holds, {} swaps ({} refused)",
         dispatch.out.sent(),
         dispatch.out.dropped(),
-        lp.holds,
+        pn.lp.holds,
+        pn.swaps,
+        pn.swaps_refused,
     );
     drop((inputs, dispatch, diag_pub, active_pub, swap));
-    drop(worker);
+    drop(pn);
     node.shutdown();
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn node() -> PolicyNode {
+        let task_file = ftc_core::assets::asset("task.yaml");
+        let task = load_task(&task_file).unwrap();
+        let version = ftc_policy::task_version_of_file(&task_file).unwrap();
+        let policy = load_policy(&default_policy(), &task, &version).unwrap();
+        let (tx, _rx) = smol::channel::bounded(1);
+        PolicyNode::new(Box::new(policy), Active::Policy, task, version, tx).unwrap()
+    }
+
+    #[test]
+    fn a_controller_parameter_switches_and_announces_once() {
+        let mut pn = node();
+        assert_eq!(pn.active_msg.get().controller, "policy");
+        let closed_loop = ParameterValue::String("ik-closed-loop".into());
+        assert!(pn.on_parameter(CONTROLLER, closed_loop.clone()));
+        assert_eq!(pn.lp.controller().active(), Active::Ik(IkMode::ClosedLoop));
+        assert!(
+            !pn.on_parameter(CONTROLLER, closed_loop),
+            "no change, no announcement"
+        );
+        assert!(pn.on_parameter(CONTROLLER, ParameterValue::String("policy".into())));
+        pn.stamp_active();
+        assert_eq!(pn.active_msg.get().controller, "policy");
+    }
+
+    #[test]
+    fn a_refused_policy_file_is_counted_and_the_policy_runs_on() {
+        let mut pn = node();
+        let before = pn.active_msg.get().content_hash.clone();
+        assert!(!pn.on_parameter(POLICY_PATH, ParameterValue::String("/no/such.onnx".into())));
+        let prepared = smol::block_on(pn.worker.next());
+        let (swapped, answer) = pn.on_prepared(prepared);
+        assert!(
+            !swapped && answer.is_none(),
+            "a parameter change gets no service answer"
+        );
+        assert_eq!((pn.swaps, pn.swaps_refused), (0, 1));
+        assert!(
+            pn.last_refusal.contains("/no/such.onnx"),
+            "{}",
+            pn.last_refusal
+        );
+        assert_eq!(pn.active_msg.get().content_hash, before);
+    }
+
+    #[test]
+    fn a_hold_shows_as_hold_until_commands_resume() {
+        let mut pn = node();
+        assert!(pn.on_handled(Handled::Held));
+        assert!(!pn.on_handled(Handled::Held));
+        pn.stamp_active();
+        assert_eq!(pn.active_msg.get().controller, "hold");
+        assert!(pn.on_handled(Handled::Commanded));
+        pn.stamp_active();
+        assert_eq!(pn.active_msg.get().controller, "policy");
+    }
 }

@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use crate::{ParamTable, RosArgs};
+use ftc_ros::{ParamTable, RosArgs};
 
 /// Runs a node binary: logging from `RUST_LOG` (default `warn`), `--help`
 /// (prints `about` and the parameter table), any other own argument refused
@@ -14,10 +14,10 @@ pub fn node_main(
     table: ParamTable,
     run: impl FnOnce(ParamTable, RosArgs) -> anyhow::Result<()>,
 ) -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
-    let result = RosArgs::from_process()
+    let result = RosArgs::from_process(name)
         .map_err(anyhow::Error::from)
         .and_then(|(own_args, ros_args)| {
+            ftc_ros::init_logging(&ros_args, "warn");
             if own_args.iter().skip(1).any(|a| a == "--help" || a == "-h") {
                 println!(
                     "{name}: {about}\n\nusage: {name} [--ros-args -p NAME:=VALUE ...]\n\nparameters:\n{}",

@@ -5,8 +5,8 @@ use std::fmt;
 
 use super::control_loop::ControlLoop;
 use super::runtime::Dispatch;
-use crate::diagnostics::{KeyId, StatusId};
-use crate::{DiagnosticsBuilder, Level};
+use ftc_ros::diagnostics::{KeyId, StatusId};
+use ftc_ros::{DiagnosticsBuilder, Level};
 
 const KEYS: [&str; 7] = [
     "episode",

@@ -12,10 +12,8 @@ use smol::future::FutureExt as _;
 
 use super::control_loop::{ArmSample, ControlLoop, Decision, DrawerSample};
 use super::mirrors::{Arm, Drawer, JointStateIn, StateError, StatusIn, StatusSample};
-use crate::{
-    msgs::builtin_interfaces::Time, names, qos, sim::JointCommand, RosError, RosNode, RosPublisher,
-    SharedBuffer,
-};
+use crate::{msgs::builtin_interfaces::Time, sim::JointCommand};
+use ftc_ros::{names, qos, RosError, RosNode, RosPublisher, SharedBuffer};
 
 /// A joint state whose episode status has not come yet waits this long for it.
 pub const STATUS_WAIT: Duration = Duration::from_millis(20);

@@ -17,7 +17,7 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use ftc_core::config::TaskConfig;
-use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use ftc_core::task::OBS_DIM;
 use ftc_policy::{OnnxPolicy, PolicyController};
 
 use crate::msgs::ftc_interfaces::{ActivePolicy, SwapPolicyResponse};
@@ -81,11 +81,7 @@ pub fn load_policy(
 ) -> Result<PolicyController, ftc_policy::PolicyError> {
     let policy = OnnxPolicy::load(path, task, task_version)?;
     let mut c = PolicyController::new(policy, Arc::clone(task))?;
-    let obs = [0.0f32; OBS_DIM];
-    for _ in 0..WARM_UP_RUNS {
-        c.step_observation(&obs)?;
-    }
-    debug_assert_eq!(c.last_action().len(), ACTION_DIM);
+    c.warm_up(&[0.0f32; OBS_DIM], WARM_UP_RUNS)?;
     Ok(c)
 }
 

@@ -11,25 +11,33 @@ use ftc_core::controller::{Controller, ControllerInput, IkBaseline, IkBaselineCo
 use ftc_core::physics::NUM_JOINTS;
 use ftc_policy::PolicyController;
 
-/// The `controller` values a policy node accepts.
-pub const CONTROLLER_CHOICES: &[&str] = &[
-    "policy",
-    "ik",
-    "ik-closed-loop",
-    "ik-fault-aware",
-    "ik-qp",
-    "ik-qp-fault-aware",
-];
+/// The IK modes a policy node can fall back to: [`IkMode::ALL`] but the
+/// oracles (they need the simulator's fault flags).
+const IK_MODES: [IkMode; 5] = {
+    let mut modes = [IkMode::Planned; 5];
+    let (mut n, mut i) = (0, 0);
+    while i < IkMode::ALL.len() {
+        if !IkMode::ALL[i].is_oracle() {
+            modes[n] = IkMode::ALL[i];
+            n += 1;
+        }
+        i += 1;
+    }
+    assert!(n == modes.len(), "every non-oracle IK mode, once");
+    modes
+};
 
-/// The IK modes a policy node can fall back to (not the oracle: it needs
-/// the simulator's fault flags).
-const IK_MODES: [IkMode; 5] = [
-    IkMode::Planned,
-    IkMode::ClosedLoop,
-    IkMode::FaultAware,
-    IkMode::Qp,
-    IkMode::QpFaultAware,
-];
+/// The `controller` values a policy node accepts: `policy`, then the names
+/// of the IK modes it can fall back to.
+pub const CONTROLLER_CHOICES: &[&str] = &{
+    let mut names = ["policy"; IK_MODES.len() + 1];
+    let mut i = 0;
+    while i < IK_MODES.len() {
+        names[i + 1] = IK_MODES[i].name();
+        i += 1;
+    }
+    names
+};
 
 /// Which controller drives the arm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -157,6 +165,21 @@ impl Controller for Switchable {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_choices_are_the_policy_and_every_ik_mode_but_the_oracles() {
+        assert_eq!(
+            CONTROLLER_CHOICES,
+            [
+                "policy",
+                "ik",
+                "ik-closed-loop",
+                "ik-fault-aware",
+                "ik-qp",
+                "ik-qp-fault-aware"
+            ]
+        );
+    }
 
     #[test]
     fn every_choice_parses_and_names_itself() {

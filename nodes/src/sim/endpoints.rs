@@ -6,12 +6,14 @@ use ftc_msgs::{
     diagnostic_msgs::DiagnosticArray,
     ftc_interfaces::{EpisodeStatus, InjectFault, LoadScenario, ResetEpisode},
     sensor_msgs::JointState,
+    std_msgs::StringMsg,
     std_srvs::Trigger,
+    tf2_msgs::TFMessage,
 };
 use ros2_client::Server;
 
 use super::PandaSim;
-use crate::{
+use ftc_ros::{
     names::{self, panda_sim},
     qos, serve_pending, ClockPublisher, RosError, RosNode, RosPublisher,
 };
@@ -21,29 +23,42 @@ type ServerOf<S> =
     Server<<S as ftc_msgs::RosService>::Request, <S as ftc_msgs::RosService>::Response>;
 
 /// The simulator's publishers: `/clock`, `/panda_sim/drawer_state`,
-/// `/panda_sim/episode_status`, `/joint_states` and `/diagnostics`, each
-/// with [`qos::realtime_topic`].
+/// `/panda_sim/episode_status`, `/tf`, `/joint_states` and `/diagnostics`,
+/// each with [`qos::realtime_topic`]; and, latched, `/tf_static` and
+/// `/robot_description`.
 pub struct SimPublishers {
     clock: ClockPublisher,
     drawer: RosPublisher<JointState>,
     status: RosPublisher<EpisodeStatus>,
+    tf: RosPublisher<TFMessage>,
     joints: RosPublisher<JointState>,
     diagnostics: RosPublisher<DiagnosticArray>,
+    // Kept so that late joiners get the latched samples.
+    _tf_static: RosPublisher<TFMessage>,
+    _description: RosPublisher<StringMsg>,
 }
 
 /// What each publish of [`SimPublishers::publish_state`] gave, for
 /// [`warn_failed`].
-pub type Published = [Result<bool, RosError>; 4];
+pub type Published = [Result<bool, RosError>; 5];
 
 impl SimPublishers {
-    /// The publishers on `node`.
-    pub fn new(node: &mut RosNode) -> Result<Self, RosError> {
+    /// The publishers on `node`; `/tf_static` and `/robot_description` of
+    /// `sim` go out once, latched.
+    pub fn new(node: &mut RosNode, sim: &PandaSim) -> Result<Self, RosError> {
+        let mut tf_static = node.publisher(names::TF_STATIC, &qos::latched())?;
+        let mut description = node.publisher(names::ROBOT_DESCRIPTION, &qos::latched())?;
+        tf_static.publish(sim.tf().fixed())?;
+        description.publish(sim.tf().description())?;
         Ok(Self {
             clock: ClockPublisher::new(node)?,
             drawer: node.publisher(panda_sim::DRAWER_STATE, &qos::realtime_topic())?,
             status: node.publisher(panda_sim::EPISODE_STATUS, &qos::realtime_topic())?,
+            tf: node.publisher(names::TF, &qos::realtime_topic())?,
             joints: node.publisher(names::JOINT_STATES, &qos::realtime_topic())?,
             diagnostics: node.publisher(names::DIAGNOSTICS, &qos::realtime_topic())?,
+            _tf_static: tf_static,
+            _description: description,
         })
     }
 
@@ -56,6 +71,7 @@ impl SimPublishers {
             self.clock.publish(sim.clock().now()),
             self.drawer.publish(sim.drawer_state()),
             self.status.publish(sim.episode_status()),
+            self.tf.publish(sim.tf().dynamic()),
             self.joints.publish(sim.joint_states()),
         ]
     }

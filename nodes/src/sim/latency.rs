@@ -1,8 +1,12 @@
 //! Sense→act latencies without allocation on the control path: a window of
 //! the recent ones (for `/diagnostics`) and a histogram of all of them since
-//! start (for the benchmark, `scripts/bench_latency.sh`).
+//! start (for the benchmark, `scripts/bench_latency.sh`), and the
+//! [`CycleTiming`] that measures them and counts the missed cycles.
 
-use std::{fmt, time::Duration};
+use std::{
+    fmt,
+    time::{Duration, Instant},
+};
 
 /// Capacity of [`LatencyWindow`].
 pub const WINDOW: usize = 256;
@@ -193,6 +197,87 @@ impl fmt::Display for LatencyReport<'_> {
             self.elapsed.as_secs_f64(),
             self.steps as f64 / self.elapsed.as_secs_f64().max(1e-9),
         )
+    }
+}
+
+/// The simulator's cycle timing: from publishing a state to the first
+/// command after it (the sense→act latency), and the realtime cycles that
+/// went without a command (missed deadlines).
+#[derive(Clone, Debug, Default)]
+pub struct CycleTiming {
+    state_published_at: Option<Instant>,
+    latency: LatencyWindow,
+    /// Every sense→act latency since start (the benchmark's figures).
+    histogram: LatencyHistogram,
+    /// Realtime steps taken before any command came for the previous
+    /// state, while a controller was commanding.
+    missed_cycles: u64,
+    /// The last cycle was missed: the next command may be the late answer
+    /// to an older state, so its latency is not recorded.
+    after_miss: bool,
+    /// Missed cycles in a row now, and the longest such run (the real
+    /// robot stops after more than 20).
+    missed_in_a_row: u64,
+    most_missed_in_a_row: u64,
+}
+
+impl CycleTiming {
+    /// The state was published at `now`.
+    pub fn state_published(&mut self, now: Instant) {
+        self.state_published_at = Some(now);
+    }
+
+    /// A command was accepted at `now`. The first command after a state
+    /// answers it (a command carries no stamp to match it exactly); after a
+    /// missed cycle it may be a late answer, so it is not timed.
+    pub fn command_accepted(&mut self, now: Instant) {
+        if let Some(at) = self.state_published_at.take() {
+            if !std::mem::take(&mut self.after_miss) {
+                let latency = now.saturating_duration_since(at);
+                self.latency.push(latency);
+                self.histogram.push(latency);
+            }
+        }
+    }
+
+    /// A realtime step is taken; `commanding`: a controller drives the arm.
+    /// No command since the last state means this step goes on with the
+    /// previous targets: that cycle's deadline was missed.
+    pub fn realtime_step(&mut self, commanding: bool) {
+        if commanding && self.state_published_at.is_some() {
+            self.missed_cycles += 1;
+            self.after_miss = true;
+            self.missed_in_a_row += 1;
+            self.most_missed_in_a_row = self.most_missed_in_a_row.max(self.missed_in_a_row);
+        } else {
+            self.missed_in_a_row = 0;
+        }
+    }
+
+    /// A new episode: no state waits for an answer.
+    pub fn start_episode(&mut self) {
+        self.state_published_at = None;
+        self.after_miss = false;
+    }
+
+    /// The recent sense→act latencies.
+    pub fn latency(&self) -> &LatencyWindow {
+        &self.latency
+    }
+
+    /// Every timed sense→act latency since start.
+    pub fn histogram(&self) -> &LatencyHistogram {
+        &self.histogram
+    }
+
+    /// Realtime cycles missed since start.
+    pub fn missed_cycles(&self) -> u64 {
+        self.missed_cycles
+    }
+
+    /// The longest run of consecutive missed cycles.
+    pub fn most_missed_in_a_row(&self) -> u64 {
+        self.most_missed_in_a_row
     }
 }
 

@@ -1,50 +1,38 @@
 //! [`PandaSim`]: what the `/panda_sim` node does, without DDS.
 //!
-//! It owns the [`DrawerEnv`] (the physics and the nine joint drivers) and
-//! the messages the node publishes, kept in [`SharedBuffer`]s and filled in
-//! place every step. The node binary feeds it commands, service requests,
-//! parameter changes and wall-clock instants, and publishes its buffers; all
-//! the decisions (which targets to apply, the watchdog, the end of an
-//! episode, refusals and their reasons) are made here, so they are tested
-//! without a ROS graph.
+//! Its parts are ros2_control's, behind one node:
+//! - the hardware ([`SimHardware`]: the [`DrawerEnv`] with the nine joint
+//!   drivers, and the episode it runs);
+//! - the command input ([`CommandInput`]: targets, refusals, the watchdog);
+//! - the state broadcaster ([`StateBroadcaster`]: the published messages,
+//!   kept in [`SharedBuffer`](ftc_ros::SharedBuffer)s and filled in place
+//!   every step);
+//! - the diagnostics ([`SimDiagnostics`], keys by name);
+//! - the services (`services.rs`), and the cycle timing ([`CycleTiming`]).
+//!
+//! The node binary feeds it commands, service requests, parameter changes
+//! and wall-clock instants, and publishes its buffers; all the decisions
+//! (which targets to apply, the watchdog, the end of an episode, refusals
+//! and their reasons) are made here, so they are tested without a ROS graph.
 
 use std::{
-    fmt::Write as _,
     sync::Arc,
     time::{Duration, Instant},
 };
 
-use ftc_core::{
-    config::TaskConfig,
-    driver::DriverHealth,
-    env::{DrawerEnv, FaultPlan},
-    fault::Scenario,
-    physics::NUM_JOINTS,
-    CoreError,
-};
-use ftc_msgs::{
-    ftc_interfaces::{
-        EpisodeStatus, InjectFaultRequest, InjectFaultResponse, LoadScenarioRequest,
-        LoadScenarioResponse, ResetEpisodeRequest, ResetEpisodeResponse,
-    },
-    sensor_msgs::JointState,
-    std_srvs::TriggerResponse,
-};
+use ftc_core::{config::TaskConfig, env::DrawerEnv, physics::NUM_JOINTS, CoreError};
+use ftc_msgs::{ftc_interfaces::EpisodeStatus, sensor_msgs::JointState};
+use ftc_ros::{DiagnosticsBuilder, SharedBuffer, SimClock};
 
 use super::{
+    broadcaster::{EpisodeView, StateBroadcaster},
     command::{CommandError, JointCommand},
-    faults::{Active, Configured},
-    latency::{LatencyHistogram, LatencyWindow},
+    command_input::CommandInput,
+    diagnostics::{SimDiagnostics, SimView},
+    hardware::SimHardware,
+    latency::{CycleTiming, LatencyHistogram, LatencyWindow},
+    tf::TfBroadcaster,
 };
-use crate::{
-    diagnostics::{overwrite, KeyId, StatusId},
-    faults::{fault_status, parse_inject_fault},
-    DiagnosticsBuilder, Level, SharedBuffer, SimClock,
-};
-
-/// How long a rejected command keeps the command input's status at WARN, so
-/// that a `/diagnostics` reader sees it even if good commands follow at once.
-pub const REJECTION_WARN_HOLD: Duration = Duration::from_secs(1);
 
 /// How the simulation advances.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -91,13 +79,6 @@ pub struct SimSettings {
     pub control_rate_hz: f64,
 }
 
-/// A scenario by name (`assets/scenarios/<name>.yaml`) or by path
-/// ([`Scenario::resolve`]), validated against the joints. Errors name the
-/// file, and the line for a bad entry.
-pub fn load_scenario(spec: &str, joint_names: &[&str]) -> Result<Scenario, CoreError> {
-    Scenario::resolve(spec, joint_names)
-}
-
 /// What a command did, for the binary's log and for tests.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CommandOutcome {
@@ -107,163 +88,41 @@ pub enum CommandOutcome {
     Rejected(CommandError),
 }
 
-/// Diagnostics layout: one status per joint driver, one for the command
-/// input, one for the episode.
-struct DiagIds {
-    joints: [StatusId; NUM_JOINTS],
-    joint_keys: [[KeyId; 5]; NUM_JOINTS],
-    commands: StatusId,
-    command_keys: [KeyId; 5],
-    episode: StatusId,
-    episode_keys: [KeyId; 7],
-}
-
-const JOINT_KEYS: [&str; 5] = ["position", "velocity", "effort", "target", "fault"];
-const COMMAND_KEYS: [&str; 5] = [
-    "received",
-    "rejected",
-    "watchdog_timeout_s",
-    "sense_to_act_p50_ms",
-    "sense_to_act_max_ms",
-];
-const EPISODE_KEYS: [&str; 7] = [
-    "episode",
-    "step",
-    "seed",
-    "scenario",
-    "next_scenario",
-    "stepping_mode",
-    "control_rate_hz",
-];
-
 /// The simulated Panda with its drivers, and the messages it publishes.
 pub struct PandaSim {
-    env: DrawerEnv,
-    joint_names: [String; NUM_JOINTS],
+    hardware: SimHardware,
+    input: CommandInput,
+    timing: CycleTiming,
+    state: StateBroadcaster,
+    tf: TfBroadcaster,
+    diagnostics: SimDiagnostics,
     clock: SimClock,
     mode: SteppingMode,
-    watchdog_timeout: Duration,
     control_rate_hz: f64,
-    episode: u32,
-    /// Scenario of the current episode.
-    scenario: String,
-    /// Scenario the next reset applies (the fault plan's name).
-    next_scenario: String,
-    /// Why the last `scenario` parameter could not be loaded, if it failed.
-    scenario_error: Option<String>,
-    /// Latest accepted targets of this episode (`None`: hold the start pose).
-    latest: Option<[f64; NUM_JOINTS]>,
-    last_command_at: Option<Instant>,
-    held_by_watchdog: bool,
-    /// The episode ended (success, time-out, physics failure): hold.
-    over: bool,
-    physics_failed: bool,
     /// Something worth a `/diagnostics` message at once happened.
     events: bool,
-    received: u64,
-    rejected: u64,
-    last_rejection: String,
-    last_rejected_at: Option<Instant>,
-    state_published_at: Option<Instant>,
-    latency: LatencyWindow,
-    /// Every sense→act latency since start (the benchmark's figures).
-    latency_histogram: LatencyHistogram,
-    /// Realtime steps taken before any command came for the previous
-    /// state, while a controller was commanding.
-    missed_cycles: u64,
-    /// The last cycle was missed: the next command may be the late answer
-    /// to an older state, so its latency is not recorded.
-    after_miss: bool,
-    /// Missed cycles in a row now, and the longest such run (the real
-    /// robot stops after more than 20).
-    missed_in_a_row: u64,
-    most_missed_in_a_row: u64,
-    joint_states: SharedBuffer<JointState>,
-    drawer: SharedBuffer<JointState>,
-    status: SharedBuffer<EpisodeStatus>,
-    /// Joint index of each entry of `status.faults`.
-    fault_joints: Vec<usize>,
-    diagnostics: DiagnosticsBuilder,
-    ids: DiagIds,
-    scratch: String,
 }
 
 impl PandaSim {
     /// The simulator of task `cfg`, first episode reset with `settings.seed`
     /// into `settings.scenario`. Fails if the scenario does not load.
     pub fn new(cfg: Arc<TaskConfig>, settings: &SimSettings) -> Result<Self, CoreError> {
-        let joint_names: [String; NUM_JOINTS] = cfg.joint_names().map(str::to_owned);
-        let scenario = load_scenario(&settings.scenario, &cfg.joint_names())?;
-        let drawer_joint = cfg.drawer.joint.clone();
         let dt = cfg.timing.control_dt_s();
-        let mut env = DrawerEnv::new(cfg)?;
-        let scenario_name = scenario.name.clone();
-        env.set_fault_plan(FaultPlan::Scenario(scenario));
-
-        let mut diagnostics = DiagnosticsBuilder::new();
-        let key = |d: &DiagnosticsBuilder, id, k| d.key(id, k).expect("declared");
-        let mut joints = Vec::with_capacity(NUM_JOINTS);
-        let mut joint_keys = Vec::with_capacity(NUM_JOINTS);
-        for name in &joint_names {
-            let id = diagnostics.add_status(
-                &format!("panda_sim: {name}"),
-                &format!("panda/{name}"),
-                &JOINT_KEYS,
-            );
-            joints.push(id);
-            joint_keys.push(JOINT_KEYS.map(|k| key(&diagnostics, id, k)));
-        }
-        let commands = diagnostics.add_status("panda_sim: commands", "panda_sim", &COMMAND_KEYS);
-        let episode = diagnostics.add_status("panda_sim: episode", "panda_sim", &EPISODE_KEYS);
-        let ids = DiagIds {
-            joints: joints.try_into().expect("nine joints"),
-            joint_keys: joint_keys.try_into().expect("nine joints"),
-            commands,
-            command_keys: COMMAND_KEYS.map(|k| key(&diagnostics, commands, k)),
-            episode,
-            episode_keys: EPISODE_KEYS.map(|k| key(&diagnostics, episode, k)),
-        };
-
-        let mut drawer = JointState::with_names(&[drawer_joint]);
-        drawer.effort.clear(); // not measured
+        let drawer_joint = cfg.drawer.joint.clone();
+        let tf = TfBroadcaster::new(&cfg, &ftc_core::physics::SceneState::default())?;
+        let hardware = SimHardware::new(cfg, &settings.scenario)?;
+        let names = hardware.joint_names();
         let mut sim = Self {
-            env,
+            state: StateBroadcaster::new(names, &drawer_joint),
+            tf,
+            diagnostics: SimDiagnostics::new(names),
+            hardware,
+            input: CommandInput::new(settings.watchdog_timeout),
+            timing: CycleTiming::default(),
             clock: SimClock::new(dt),
             mode: settings.mode,
-            watchdog_timeout: settings.watchdog_timeout,
             control_rate_hz: settings.control_rate_hz,
-            episode: 0,
-            scenario: scenario_name.clone(),
-            next_scenario: scenario_name,
-            scenario_error: None,
-            latest: None,
-            last_command_at: None,
-            held_by_watchdog: false,
-            over: false,
-            physics_failed: false,
             events: true,
-            received: 0,
-            rejected: 0,
-            last_rejection: String::with_capacity(128),
-            last_rejected_at: None,
-            state_published_at: None,
-            latency: LatencyWindow::default(),
-            latency_histogram: LatencyHistogram::default(),
-            missed_cycles: 0,
-            after_miss: false,
-            missed_in_a_row: 0,
-            most_missed_in_a_row: 0,
-            joint_states: SharedBuffer::new(JointState::with_names(&joint_names)),
-            drawer: SharedBuffer::new(drawer),
-            status: SharedBuffer::new(EpisodeStatus {
-                completion_time_s: EpisodeStatus::NOT_COMPLETED,
-                ..EpisodeStatus::default()
-            }),
-            fault_joints: Vec::with_capacity(NUM_JOINTS),
-            diagnostics,
-            ids,
-            scratch: String::with_capacity(256),
-            joint_names,
         };
         sim.start_episode(settings.seed);
         Ok(sim)
@@ -279,20 +138,8 @@ impl PandaSim {
     pub fn on_command(&mut self, cmd: &JointCommand, now: Instant) -> CommandOutcome {
         match cmd.targets() {
             Ok(targets) => {
-                self.received += 1;
-                // The first command after a state was published answers it
-                // (a command carries no stamp to match it exactly); after a
-                // missed cycle it may be a late answer, so it is not timed.
-                if let Some(at) = self.state_published_at.take() {
-                    if !std::mem::take(&mut self.after_miss) {
-                        let latency = now.saturating_duration_since(at);
-                        self.latency.push(latency);
-                        self.latency_histogram.push(latency);
-                    }
-                }
-                self.latest = Some(targets);
-                self.last_command_at = Some(now);
-                self.held_by_watchdog = false;
+                self.timing.command_accepted(now);
+                self.input.accept(targets, now);
                 CommandOutcome::Accepted
             }
             Err(e) => {
@@ -308,16 +155,14 @@ impl PandaSim {
     }
 
     fn note_rejection(&mut self, reason: std::fmt::Arguments<'_>, now: Instant) {
-        self.rejected += 1;
         self.events = true;
-        overwrite(&mut self.last_rejection, reason);
-        self.last_rejected_at = Some(now);
+        self.input.reject(reason, now);
     }
 
     /// Records that the state was published at `now` (for the sense→act
     /// latency of the next command).
     pub fn state_published(&mut self, now: Instant) {
-        self.state_published_at = Some(now);
+        self.timing.state_published(now);
     }
 
     // ----------------------------------------------------------------------------------------
@@ -327,57 +172,29 @@ impl PandaSim {
     /// or a hold (no command yet this episode, the watchdog tripped, or the
     /// episode is over).
     pub fn step_realtime(&mut self, now: Instant) {
-        let stale = self
-            .last_command_at
-            .is_some_and(|t| now.saturating_duration_since(t) > self.watchdog_timeout);
-        if stale && !self.held_by_watchdog && !self.over {
-            self.held_by_watchdog = true;
+        if self.input.trip_watchdog(now, self.hardware.is_over()) {
             self.events = true;
-            self.env.hold_position();
+            self.hardware.env_mut().hold_position();
         }
         // After the end of an episode the arm holds, but a controller that
         // still answers every state still closes the loop: keep counting.
-        let commanding = self.latest.is_some() && !self.held_by_watchdog;
-        if commanding && self.state_published_at.is_some() {
-            // No command since the last state: this step goes on with the
-            // previous targets (the deadline of that cycle was missed).
-            self.missed_cycles += 1;
-            self.after_miss = true;
-            self.missed_in_a_row += 1;
-            self.most_missed_in_a_row = self.most_missed_in_a_row.max(self.missed_in_a_row);
-        } else {
-            self.missed_in_a_row = 0;
-        }
-        let targets = if self.held_by_watchdog {
-            None
-        } else {
-            self.latest
-        };
+        self.timing.realtime_step(self.input.commanding());
+        let targets = self.input.targets();
         self.step(targets.as_ref());
     }
 
-    /// One lockstep step, for a command just given to [`on_command`](Self::on_command)
-    /// (Self::on_command): its targets if accepted, else the previous ones.
+    /// One lockstep step, for a command just given to [`on_command`](Self::on_command):
+    /// its targets if accepted, else the previous ones.
     pub fn step_lockstep(&mut self) {
-        let targets = self.latest;
+        let targets = self.input.latest();
         self.step(targets.as_ref());
     }
 
     fn step(&mut self, targets: Option<&[f64; NUM_JOINTS]>) {
-        let result = match targets {
-            Some(t) if !self.over => match self.env.step_targets(t) {
-                Ok(r) => r,
-                // Unreachable: commands are checked on arrival. Hold instead.
-                Err(_) => self.env.step_hold(),
-            },
-            _ => self.env.step_hold(),
-        };
+        let ended = self.hardware.step(targets);
         self.clock.advance();
-        if result.done && !self.over {
-            self.over = true;
-            self.physics_failed = result.failed;
+        if ended {
             self.events = true;
-            self.env.hold_position();
         }
         self.fill_state();
     }
@@ -387,134 +204,18 @@ impl PandaSim {
     /// one control period of simulated time.
     pub fn reset(&mut self, seed: u64) {
         self.clock.advance();
-        self.episode += 1;
+        self.hardware.next_episode();
         self.start_episode(seed);
     }
 
     fn start_episode(&mut self, seed: u64) {
-        // An exact reset: the episode is the in-process one of the same seed
-        // (`ftc episode`, `ftc eval`) whatever ran before.
-        self.env.reset(seed);
-        self.scenario.clone_from(&self.next_scenario);
-        self.latest = None;
-        self.last_command_at = None;
-        self.held_by_watchdog = false;
-        self.over = false;
-        self.physics_failed = false;
-        self.state_published_at = None;
-        self.after_miss = false;
+        self.hardware.start_episode(seed);
+        self.input.start_episode();
+        self.timing.start_episode();
         self.events = true;
-        let status = self.status.get_mut();
-        status.seed = seed;
-        overwrite(&mut status.scenario, format_args!("{}", self.scenario));
+        self.state.start_episode(seed, self.hardware.scenario());
         self.rebuild_fault_list();
         self.fill_state();
-    }
-
-    // ----------------------------------------------------------------------------------------
-    // Services
-
-    /// `InjectFault`: a fault on one joint, now, for this episode (a reset
-    /// applies the scenario's faults again).
-    /// Long answers (a quoted bad value) are cut where they are sent
-    /// ([`crate::serve_pending`]).
-    pub fn inject_fault(&mut self, req: &InjectFaultRequest) -> InjectFaultResponse {
-        let names = self.joint_names.each_ref().map(String::as_str);
-        let cmd = match parse_inject_fault(req, &names) {
-            Ok(cmd) => cmd,
-            Err(e) => {
-                return InjectFaultResponse {
-                    success: false,
-                    message: e.to_string(),
-                }
-            }
-        };
-        let fault = cmd.fault;
-        if let Err(e) = self.env.set_fault(cmd.joint_index, Some(fault)) {
-            return InjectFaultResponse {
-                success: false,
-                message: e.to_string(),
-            };
-        }
-        self.rebuild_fault_list();
-        self.fill_state();
-        InjectFaultResponse {
-            success: true,
-            message: format!(
-                "{}: {} from step {} of episode {}, until the next reset",
-                cmd.joint,
-                Configured {
-                    fault: &fault,
-                    unit: unit(cmd.joint_index)
-                },
-                self.env.step_index(),
-                self.episode
-            ),
-        }
-    }
-
-    /// `ClearFaults` (`std_srvs/Trigger`): every joint healthy, now.
-    pub fn clear_faults(&mut self) -> TriggerResponse {
-        let had = self.fault_joints.len();
-        self.env.clear_faults();
-        self.rebuild_fault_list();
-        self.fill_state();
-        TriggerResponse {
-            success: true,
-            message: format!(
-                "cleared {had} fault(s) for this episode; scenario '{}' applies its faults again at the next reset",
-                self.next_scenario
-            ),
-        }
-    }
-
-    /// `LoadScenario`: the scenario of the following episodes (from the next
-    /// reset).
-    pub fn load_scenario(&mut self, req: &LoadScenarioRequest) -> LoadScenarioResponse {
-        match self.set_next_scenario(&req.scenario) {
-            Ok(n) => LoadScenarioResponse {
-                success: true,
-                message: format!(
-                    "loaded scenario '{}' ({n} fault(s)); it applies from the next reset",
-                    self.next_scenario
-                ),
-            },
-            Err(e) => LoadScenarioResponse {
-                success: false,
-                message: e,
-            },
-        }
-    }
-
-    /// `ResetEpisode`: optionally switch scenario, then reset with the seed.
-    pub fn reset_episode(&mut self, req: &ResetEpisodeRequest) -> ResetEpisodeResponse {
-        if !req.scenario.trim().is_empty() {
-            if let Err(e) = self.set_next_scenario(&req.scenario) {
-                return ResetEpisodeResponse {
-                    success: false,
-                    message: format!("not reset: {e}"),
-                };
-            }
-        }
-        self.reset(req.seed);
-        ResetEpisodeResponse {
-            success: true,
-            message: format!(
-                "episode {} started: seed {}, scenario '{}'",
-                self.episode, req.seed, self.scenario
-            ),
-        }
-    }
-
-    /// Loads `spec` as the scenario of the next reset; returns its number of
-    /// faults, or the reason (with file and line) it did not load.
-    pub fn set_next_scenario(&mut self, spec: &str) -> Result<usize, String> {
-        let names = self.joint_names.each_ref().map(String::as_str);
-        let scenario = load_scenario(spec, &names).map_err(|e| e.to_string())?;
-        let n = scenario.faults.len();
-        self.next_scenario.clone_from(&scenario.name);
-        self.env.set_fault_plan(FaultPlan::Scenario(scenario));
-        Ok(n)
     }
 
     // ----------------------------------------------------------------------------------------
@@ -523,14 +224,16 @@ impl PandaSim {
     /// A new `scenario` parameter: loaded for the next reset, or the reason
     /// it failed shown on `/diagnostics` (the previous scenario stays).
     pub fn set_scenario_param(&mut self, spec: &str) -> Result<(), String> {
-        match self.set_next_scenario(spec) {
+        match self.hardware.set_next_scenario(spec) {
             Ok(_) => {
-                self.scenario_error = None;
+                self.hardware.set_scenario_error(None);
                 Ok(())
             }
             Err(e) => {
                 self.events = true;
-                self.scenario_error = Some(format!("scenario parameter '{spec}' not loaded: {e}"));
+                self.hardware.set_scenario_error(Some(format!(
+                    "scenario parameter '{spec}' not loaded: {e}"
+                )));
                 Err(e)
             }
         }
@@ -544,7 +247,7 @@ impl PandaSim {
 
     /// A new watchdog timeout (at once).
     pub fn set_watchdog_timeout(&mut self, timeout: Duration) {
-        self.watchdog_timeout = timeout;
+        self.input.set_watchdog_timeout(timeout);
     }
 
     /// A new control rate (for the diagnostics; the binary paces the loop).
@@ -555,193 +258,37 @@ impl PandaSim {
     // ----------------------------------------------------------------------------------------
     // Outputs
 
-    fn rebuild_fault_list(&mut self) {
+    pub(super) fn rebuild_fault_list(&mut self) {
         self.events = true;
-        self.fault_joints.clear();
-        let faults = &mut self.status.get_mut().faults;
-        faults.clear();
-        for (i, d) in self.env.drivers().iter().enumerate() {
-            if let Some(f) = d.fault() {
-                faults.push(fault_status(&self.joint_names[i], f, d.is_fault_active()));
-                self.fault_joints.push(i);
-            }
-        }
+        let hw = &self.hardware;
+        self.state.rebuild_fault_list(hw.env(), hw.joint_names());
     }
 
     /// Fills the state messages (no allocation once warm).
-    fn fill_state(&mut self) {
+    pub(super) fn fill_state(&mut self) {
+        let view = EpisodeView {
+            episode: self.hardware.episode(),
+            mode: self.mode,
+            held_by_watchdog: self.input.held_by_watchdog(),
+        };
         let stamp = self.clock.now();
-        let state = *self.env.state();
-        let js = self.joint_states.get_mut();
-        js.header.stamp = stamp;
-        js.position.copy_from_slice(&state.position);
-        js.velocity.copy_from_slice(&state.velocity);
-        js.effort.copy_from_slice(&state.effort);
-
-        let dr = self.drawer.get_mut();
-        dr.header.stamp = stamp;
-        dr.position[0] = state.drawer_position;
-        dr.velocity[0] = state.drawer_velocity;
-
-        let stats = self.env.stats();
-        let s = self.status.get_mut();
-        s.header.stamp = stamp;
-        s.episode = self.episode;
-        s.step = self.env.step_index();
-        s.time_s = self.env.time();
-        s.drawer_opening_m = state.drawer_position;
-        s.drawer_velocity_mps = state.drawer_velocity;
-        s.success = stats.success;
-        s.completion_time_s = stats
-            .completion_time_s
-            .unwrap_or(EpisodeStatus::NOT_COMPLETED);
-        if s.stepping_mode != self.mode.as_str() {
-            overwrite(&mut s.stepping_mode, format_args!("{}", self.mode.as_str()));
-        }
-        s.held_by_watchdog = self.held_by_watchdog;
-        match self.env.reflex() {
-            Some(r) if s.reflex.is_empty() => {
-                let names = self.env.config().joint_names();
-                overwrite(&mut s.reflex, format_args!("{}", r.display(&names)));
-            }
-            None if !s.reflex.is_empty() => s.reflex.clear(),
-            _ => {}
-        }
-        for (f, &i) in s.faults.iter_mut().zip(&self.fault_joints) {
-            f.active = self.env.drivers()[i].is_fault_active();
-        }
+        self.state.fill(self.hardware.env(), stamp, view);
+        self.tf.fill(self.hardware.env().state(), stamp);
     }
 
     /// Updates the `/diagnostics` array for wall-clock `now`; returns whether
     /// any level changed since the last update (worth publishing at once).
     pub fn update_diagnostics(&mut self, now: Instant) -> bool {
-        let before: [u8; NUM_JOINTS + 2] = std::array::from_fn(|i| {
-            self.diagnostics
-                .array()
-                .status
-                .get(i)
-                .map_or(0, |s| s.level)
-        });
-        let d = &mut self.diagnostics;
-        let ids = &self.ids;
-        d.stamp(self.clock.now());
-        let state = self.env.state();
-        let targets = self.env.targets();
-        for (i, &target) in targets.iter().enumerate() {
-            let (id, keys) = (ids.joints[i], &ids.joint_keys[i]);
-            let u = unit(i);
-            d.set_value(id, keys[0], format_args!("{:.4} {u}", state.position[i]));
-            d.set_value(id, keys[1], format_args!("{:.4} {u}/s", state.velocity[i]));
-            let eu = if i < 7 { "N·m" } else { "N" };
-            d.set_value(id, keys[2], format_args!("{:.3} {eu}", state.effort[i]));
-            d.set_value(id, keys[3], format_args!("{target:.4} {u}"));
-            let driver = &self.env.drivers()[i];
-            match driver.fault() {
-                Some(f) => d.set_value(id, keys[4], Configured { fault: f, unit: u }),
-                None => d.set_value(id, keys[4], "none"),
-            }
-            match self.env.health(i) {
-                DriverHealth::Fault(a) => d.set(
-                    id,
-                    Level::Error,
-                    format_args!("{}", Active { fault: &a, unit: u }),
-                ),
-                DriverHealth::Ok if driver.fault().is_some() => d.set(
-                    id,
-                    Level::Ok,
-                    format_args!("OK (a fault is configured, inactive at this step)"),
-                ),
-                DriverHealth::Ok => d.set(id, Level::Ok, format_args!("OK")),
-            }
-        }
-
-        // The command input.
-        let s = &mut self.scratch;
-        s.clear();
-        let recent_rejection = self
-            .last_rejected_at
-            .filter(|&t| now.saturating_duration_since(t) <= REJECTION_WARN_HOLD);
-        if let Some(t) = recent_rejection {
-            let ago = now.saturating_duration_since(t).as_secs_f64();
-            let _ = write!(
-                s,
-                "rejected a command {ago:.2} s ago: {}; the previous targets hold",
-                self.last_rejection
-            );
-        }
-        if self.held_by_watchdog {
-            let silent = self
-                .last_command_at
-                .map_or(0.0, |t| now.saturating_duration_since(t).as_secs_f64());
-            if !s.is_empty() {
-                s.push_str("; ");
-            }
-            let _ = write!(
-                s,
-                "watchdog: no command for {silent:.2} s (timeout {:.3} s), every joint holds its position",
-                self.watchdog_timeout.as_secs_f64()
-            );
-        }
-        let level = if s.is_empty() { Level::Ok } else { Level::Warn };
-        if s.is_empty() {
-            s.push_str(if self.over {
-                "episode over: holding, commands are not applied until a reset"
-            } else if self.mode == SteppingMode::Lockstep {
-                "lockstep: one step per command"
-            } else if self.latest.is_none() {
-                "no command yet this episode: holding the start pose"
-            } else {
-                "receiving commands"
-            });
-        }
-        d.set(ids.commands, level, format_args!("{s}"));
-        let ck = &ids.command_keys;
-        d.set_value(ids.commands, ck[0], self.received);
-        d.set_value(ids.commands, ck[1], self.rejected);
-        d.set_value(ids.commands, ck[2], self.watchdog_timeout.as_secs_f64());
-        let (p50, max) = self.latency.p50_max_ms();
-        d.set_value(ids.commands, ck[3], format_args!("{p50:.3}"));
-        d.set_value(ids.commands, ck[4], format_args!("{max:.3}"));
-
-        // The episode.
-        let stats = self.env.stats();
-        if self.physics_failed {
-            let msg = "the physics went non-finite; reset the episode";
-            d.set(ids.episode, Level::Error, format_args!("{msg}"));
-        } else if let Some(r) = self.env.reflex() {
-            // The Franka's reflex: the arm is braked and held, the episode failed.
-            let names = self.env.config().joint_names();
-            d.set(
-                ids.episode,
-                Level::Error,
-                format_args!(
-                    "{}; the arm is braked and held until a reset",
-                    r.display(&names)
-                ),
-            );
-        } else if let Some(e) = &self.scenario_error {
-            d.set(ids.episode, Level::Warn, format_args!("{e}"));
-        } else {
-            let msg = if stats.success {
-                "success (drawer open), holding until a reset"
-            } else if self.over {
-                "timed out, holding until a reset"
-            } else {
-                "running"
-            };
-            d.set(ids.episode, Level::Ok, format_args!("{msg}"));
-        }
-        let ek = &ids.episode_keys;
-        d.set_value(ids.episode, ek[0], self.episode);
-        d.set_value(ids.episode, ek[1], self.env.step_index());
-        d.set_value(ids.episode, ek[2], self.env.seed());
-        d.set_value(ids.episode, ek[3], &self.scenario);
-        d.set_value(ids.episode, ek[4], &self.next_scenario);
-        d.set_value(ids.episode, ek[5], self.mode.as_str());
-        d.set_value(ids.episode, ek[6], self.control_rate_hz);
-
-        let after = self.diagnostics.array().status.iter().map(|s| s.level);
-        !before.iter().copied().eq(after.take(NUM_JOINTS + 2))
+        let view = SimView {
+            hardware: &self.hardware,
+            input: &self.input,
+            timing: &self.timing,
+            stamp: self.clock.now(),
+            now,
+            mode: self.mode,
+            control_rate_hz: self.control_rate_hz,
+        };
+        self.diagnostics.update(&view)
     }
 
     // ----------------------------------------------------------------------------------------
@@ -756,22 +303,27 @@ impl PandaSim {
 
     /// `/joint_states`.
     pub fn joint_states(&self) -> &SharedBuffer<JointState> {
-        &self.joint_states
+        self.state.joint_states()
     }
 
     /// `/panda_sim/drawer_state`.
     pub fn drawer_state(&self) -> &SharedBuffer<JointState> {
-        &self.drawer
+        self.state.drawer_state()
     }
 
     /// `/panda_sim/episode_status`.
     pub fn episode_status(&self) -> &SharedBuffer<EpisodeStatus> {
-        &self.status
+        self.state.episode_status()
+    }
+
+    /// `/tf`, `/tf_static` and `/robot_description`.
+    pub fn tf(&self) -> &TfBroadcaster {
+        &self.tf
     }
 
     /// `/diagnostics`.
     pub fn diagnostics(&self) -> &DiagnosticsBuilder {
-        &self.diagnostics
+        self.diagnostics.builder()
     }
 
     /// Simulation time, for `/clock`.
@@ -781,7 +333,7 @@ impl PandaSim {
 
     /// The environment.
     pub fn env(&self) -> &DrawerEnv {
-        &self.env
+        self.hardware.env()
     }
 
     /// The stepping mode.
@@ -791,63 +343,72 @@ impl PandaSim {
 
     /// Whether the watchdog holds the arm.
     pub fn held_by_watchdog(&self) -> bool {
-        self.held_by_watchdog
+        self.input.held_by_watchdog()
     }
 
     /// Whether the episode is over (the arm holds until a reset).
     pub fn is_over(&self) -> bool {
-        self.over
+        self.hardware.is_over()
     }
 
     /// Episode counter (0 for the first).
     pub fn episode(&self) -> u32 {
-        self.episode
+        self.hardware.episode()
     }
 
     /// Commands accepted and rejected since start.
     pub fn command_counts(&self) -> (u64, u64) {
-        (self.received, self.rejected)
+        self.input.counts()
     }
 
     /// Sense→act latencies (publish of a state → next accepted command) of
     /// the recent commands.
     pub fn latency(&self) -> &LatencyWindow {
-        &self.latency
+        self.timing.latency()
     }
 
     /// Every sense→act latency since start: from publishing a state to the
     /// first command after it, for the cycles that were not missed (see
     /// [`PandaSim::missed_cycles`]) and did not follow a missed one.
     pub fn latency_histogram(&self) -> &LatencyHistogram {
-        &self.latency_histogram
+        self.timing.histogram()
     }
 
     /// Realtime steps taken while no command had come since the previous
     /// step's state, with a controller commanding: the cycles whose
     /// deadline (one period) the loop missed.
     pub fn missed_cycles(&self) -> u64 {
-        self.missed_cycles
+        self.timing.missed_cycles()
     }
 
     /// The longest run of consecutive missed cycles.
     pub fn most_missed_in_a_row(&self) -> u64 {
-        self.most_missed_in_a_row
+        self.timing.most_missed_in_a_row()
     }
-}
 
-fn unit(joint: usize) -> &'static str {
-    if joint < 7 {
-        "rad"
-    } else {
-        "m"
+    /// The hardware part (environment and episode), for the services.
+    pub(super) fn hardware_mut(&mut self) -> &mut SimHardware {
+        &mut self.hardware
+    }
+
+    /// The hardware part.
+    pub(super) fn hardware(&self) -> &SimHardware {
+        &self.hardware
+    }
+
+    /// Number of faults listed in the episode status.
+    pub(super) fn fault_count(&self) -> usize {
+        self.state.fault_count()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::node::MAX_RESPONSE_MESSAGE;
+    use crate::sim::REJECTION_WARN_HOLD;
     use ftc_msgs::diagnostic_msgs::DiagnosticStatus;
+    use ftc_msgs::ftc_interfaces::{InjectFaultRequest, LoadScenarioRequest, ResetEpisodeRequest};
+    use ftc_ros::MAX_RESPONSE_MESSAGE;
 
     fn settings(mode: SteppingMode) -> SimSettings {
         SimSettings {
@@ -1000,7 +561,7 @@ mod tests {
 
     #[test]
     fn long_service_answers_are_cut_so_dds_does_not_fragment_them() {
-        use crate::node::BoundedResponse as _;
+        use ftc_ros::BoundedResponse as _;
         let mut s = sim(SteppingMode::Realtime);
         let joint = "é".repeat(3000);
         let mut resp = s.inject_fault(&InjectFaultRequest {

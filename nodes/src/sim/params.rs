@@ -11,7 +11,7 @@ use ftc_msgs::ftc_interfaces::EpisodeStatus;
 use ros2_client::ParameterValue;
 
 use super::{PandaSim, SimSettings, SteppingMode};
-use crate::{ParamSpec, ParamTable, Params, RosError};
+use ftc_ros::{ParamSpec, ParamTable, Params, RosError};
 
 /// `control_rate_hz`: policy steps per second of simulated time.
 pub const CONTROL_RATE_HZ: &str = "control_rate_hz";
@@ -61,7 +61,8 @@ pub fn parameters() -> ParamTable {
         ParamSpec::integer(SEED, 0).describe("seed of the first episode: a uint64 as the int64 of the same bits (ROS integers are signed; -1 is 18446744073709551615), as the episode status reports it"),
         ParamSpec::double(WATCHDOG_TIMEOUT_S, DEFAULT_WATCHDOG_TIMEOUT_S)
             .range(0.001, 60.0)
-            .describe("hold the arm at its last targets when no command came for this long, in s (wall clock)"),
+            .describe("hold the arm where it is (every joint at its current position) when no command came for this long, in s (wall clock); a one-off command is held only until then, so stream commands (ros2 topic pub -r)"),
+        crate::task::task_param(),
     ])
     .expect("the panda_sim parameter table is valid")
 }
@@ -241,7 +242,16 @@ mod tests {
             .iter()
             .map(|s| s.name())
             .collect();
-        assert_eq!(names, [CONTROL_RATE_HZ, SCENARIO, SEED, WATCHDOG_TIMEOUT_S]);
+        assert_eq!(
+            names,
+            [
+                CONTROL_RATE_HZ,
+                SCENARIO,
+                SEED,
+                WATCHDOG_TIMEOUT_S,
+                crate::task::TASK
+            ]
+        );
     }
 
     #[test]

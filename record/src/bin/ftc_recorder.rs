@@ -27,10 +27,12 @@ use ftc_msgs::{
     diagnostic_msgs::DiagnosticArray,
     ftc_interfaces::{ActivePolicy, EpisodeStatus},
     sensor_msgs::JointState,
-    std_msgs::Float64MultiArray,
+    std_msgs::{Float64MultiArray, StringMsg},
+    tf2_msgs::TFMessage,
     RosMessage,
 };
-use ftc_nodes::{
+use ftc_record::{cdr, BagWriter, OfferedQos, TopicId};
+use ftc_ros::{
     names, qos,
     ros2_client::{
         qos::{Durability, Reliability},
@@ -38,7 +40,6 @@ use ftc_nodes::{
     },
     ParamSpec, ParamTable, RosArgs, RosNode, ShutdownFlag,
 };
-use ftc_record::{cdr, BagWriter, OfferedQos, TopicId};
 use futures::{stream::select_all, Stream, StreamExt as _};
 
 /// Name of the node.
@@ -122,7 +123,6 @@ where
 }
 
 fn main() -> ExitCode {
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -133,7 +133,8 @@ fn main() -> ExitCode {
 }
 
 fn run() -> anyhow::Result<()> {
-    let (own_args, ros_args) = RosArgs::from_process()?;
+    let (own_args, ros_args) = RosArgs::from_process(NODE)?;
+    ftc_ros::init_logging(&ros_args, "warn");
     let table = parameters();
     if own_args.iter().skip(1).any(|a| a == "--help" || a == "-h") {
         println!(
@@ -188,6 +189,13 @@ fn run() -> anyhow::Result<()> {
         ActivePolicy::TYPE_NAME,
         OfferedQos::LATCHED,
     )?;
+    let tf_t = bag.add_topic(names::TF, TFMessage::TYPE_NAME, OfferedQos::DEFAULT)?;
+    let tf_static_t = bag.add_topic(names::TF_STATIC, TFMessage::TYPE_NAME, OfferedQos::LATCHED)?;
+    let description_t = bag.add_topic(
+        names::ROBOT_DESCRIPTION,
+        StringMsg::TYPE_NAME,
+        OfferedQos::LATCHED,
+    )?;
 
     let joints =
         node.subscription::<JointState>(names::JOINT_STATES, &reader_qos(OfferedQos::DEFAULT))?;
@@ -209,6 +217,11 @@ fn run() -> anyhow::Result<()> {
         names::ppo_policy::ACTIVE_POLICY,
         &reader_qos(OfferedQos::LATCHED),
     )?;
+    let tf = node.subscription::<TFMessage>(names::TF, &reader_qos(OfferedQos::DEFAULT))?;
+    let tf_static =
+        node.subscription::<TFMessage>(names::TF_STATIC, &reader_qos(OfferedQos::LATCHED))?;
+    let description =
+        node.subscription::<StringMsg>(names::ROBOT_DESCRIPTION, &reader_qos(OfferedQos::LATCHED))?;
     node.start_spinner()?;
     let shutdown = ShutdownFlag::install()?;
     println!(
@@ -225,6 +238,9 @@ fn run() -> anyhow::Result<()> {
         records(&status, status_t, names::panda_sim::EPISODE_STATUS),
         records(&drawer, drawer_t, names::panda_sim::DRAWER_STATE),
         records(&policy, policy_t, names::ppo_policy::ACTIVE_POLICY),
+        records(&tf, tf_t, names::TF),
+        records(&tf_static, tf_static_t, names::TF_STATIC),
+        records(&description, description_t, names::ROBOT_DESCRIPTION),
         poll,
     ]);
     let started = Instant::now();

@@ -137,6 +137,7 @@ impl Evaluator {
             episodes,
             wall_s,
             episodes_per_s: n as f64 / wall_s,
+            perturbation: None,
             scenarios: &rows,
         })
         .map_err(json_err)

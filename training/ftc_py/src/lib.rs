@@ -29,7 +29,7 @@ use ftc_core::fault::{
     FaultRandomization, Scenario, EVAL_SCENARIOS, PAPER_SCENARIOS, PRIVILEGED_FEATURES,
 };
 use ftc_core::report::{retarget, ModelChoice};
-use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use ftc_core::task::{ActionInterface, ACTION_DIM, OBS_DIM};
 use ftc_core::CoreError;
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -199,6 +199,45 @@ fn task_info<'py>(
     info_dict(py, &cfg, &env, &task_version_of(&path)?)
 }
 
+/// The policy contract a trainer writes into the ONNX `metadata_props` of a
+/// policy for the task file `task` (default `assets/task.yaml`):
+/// `{key: value}`, every value a string, in the order written.
+/// `trained_with` is a JSON object (text) saying how it was trained (reward,
+/// faults, env steps, seed, commit, command); it is stored as given. The
+/// runtime (`ftc_policy::PolicyContract`) reads the same keys back, so the
+/// layout, scales and version are defined once, in Rust. `action_interface`
+/// is the trainer's env's (`VecEnv.action_interface`).
+#[pyfunction]
+#[pyo3(signature = (trained_with, reward = "paper", task = None, action_interface = "increment"))]
+fn policy_contract<'py>(
+    py: Python<'py>,
+    trained_with: &str,
+    reward: &str,
+    task: Option<PathBuf>,
+    action_interface: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let interface = ActionInterface::parse(action_interface).map_err(py_err)?;
+    let trained_with: serde_json::Value = serde_json::from_str(trained_with)
+        .map_err(|e| PyValueError::new_err(format!("trained_with is not JSON: {e}")))?;
+    if !trained_with.is_object() {
+        return Err(PyValueError::new_err(format!(
+            "trained_with must be a JSON object, got {trained_with}"
+        )));
+    }
+    let path = task_path(task);
+    let cfg = Arc::new(load_config(&path, reward)?);
+    let env = DrawerEnv::new(Arc::clone(&cfg)).map_err(py_err)?;
+    let version = task_version_of(&path)?;
+    let d = PyDict::new(py);
+    let entries =
+        ftc_policy::contract_metadata(&cfg, env.limits(), &version, &interface, &trained_with)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    for (k, v) in entries {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
+}
+
 /// The task version string of a task file (default `assets/task.yaml`):
 /// `"task-model-fnv1a64:"` + 16 hex digits (see `task_version_of`).
 #[pyfunction]
@@ -244,7 +283,8 @@ impl VecEnv {
     #[new]
     #[pyo3(signature = (
         num_envs, seed = 0, faults = "paper", reward = "paper", task = None,
-        autoreset = "same_step", fault_joint = None, fault_model = None
+        autoreset = "same_step", fault_joint = None, fault_model = None,
+        action_interface = "increment"
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -257,18 +297,24 @@ impl VecEnv {
         autoreset: &str,
         fault_joint: Option<&str>,
         fault_model: Option<&str>,
+        action_interface: &str,
     ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be ≥ 1"));
         }
         let mode = autoreset_mode(autoreset)?;
+        let interface = ActionInterface::parse(action_interface).map_err(py_err)?;
         let path = task_path(task);
         let cfg = Arc::new(load_config(&path, reward)?);
         let plan = fault_plan(faults, &cfg, fault_joint, fault_model)?;
         let version = task_version_of(&path)?;
         let c = Arc::clone(&cfg);
         let mut env = py
-            .detach(move || BatchedEnv::new(c, num_envs, plan, seed))
+            .detach(move || {
+                let mut env = BatchedEnv::new(c, num_envs, plan, seed)?;
+                env.set_action_interface(interface)?;
+                Ok::<_, CoreError>(env)
+            })
             .map_err(py_err)?;
         env.set_autoreset(mode);
         Ok(Self {
@@ -291,6 +337,14 @@ impl VecEnv {
     #[getter]
     fn faults(&self) -> String {
         self.faults.clone()
+    }
+
+    /// How actions become joint targets: `increment` (the authors' mapping)
+    /// or `residual:<ik mode>:<arm rad>:<finger m>` (corrections of that IK
+    /// controller's targets).
+    #[getter]
+    fn action_interface(&self) -> String {
+        self.env.action_interface().spec()
     }
 
     /// The autoreset mode: `"same_step"` or `"next_step"`.
@@ -517,6 +571,8 @@ fn _ftc_env(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<evaluator::Evaluator>()?;
     m.add_function(wrap_pyfunction!(task_info, m)?)?;
     m.add_function(wrap_pyfunction!(task_version, m)?)?;
+    m.add_function(wrap_pyfunction!(policy_contract, m)?)?;
+    m.add("CONTRACT_VERSION", ftc_policy::CONTRACT_VERSION)?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("ACTION_DIM", ACTION_DIM)?;
     m.add("PRIVILEGED_DIM", PRIVILEGED_FEATURES)?;

@@ -113,6 +113,7 @@ class PandaDrawerVectorEnv(VectorEnv):
         fault_model: str | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
+        action_interface: str = "increment",
     ):
         # Accepted and kept (Stable-Baselines3's make_vec_env asks for "rgb_array" by default); render()
         # says there is nothing to render.
@@ -120,7 +121,9 @@ class PandaDrawerVectorEnv(VectorEnv):
         mode = AutoresetMode(autoreset_mode)
         self.env = ftc_env.VecEnv(num_envs, seed=seed, faults=faults, reward=reward, task=task,
                                   autoreset=_autoreset_name(mode), fault_joint=fault_joint,
-                                  fault_model=fault_model)
+                                  fault_model=fault_model, action_interface=action_interface)
+        # How actions become joint targets: `increment` or `residual:<ik mode>:<arm rad>:<finger m>`.
+        self.action_interface = self.env.action_interface
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.task_info = self.env.info()
         self.num_envs = num_envs
@@ -217,9 +220,11 @@ class PandaDrawerEnv(gym.Env):
     metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(self, *, faults: str = "paper", reward: str = "paper", task: str | None = None,
-                 fault_joint: str | None = None, fault_model: str | None = None, render_mode: str | None = None):
+                 fault_joint: str | None = None, fault_model: str | None = None, render_mode: str | None = None,
+                 action_interface: str = "increment"):
         self._vec = PandaDrawerVectorEnv(1, faults=faults, reward=reward, task=task, fault_joint=fault_joint,
-                                         fault_model=fault_model, render_mode=render_mode)
+                                         fault_model=fault_model, render_mode=render_mode,
+                                         action_interface=action_interface)
         self.observation_space = self._vec.single_observation_space
         self.action_space = self._vec.single_action_space
         self.state_space = self._vec.single_state_space

@@ -1,0 +1,246 @@
+"""Interop defects the real ``ros2`` CLI showed, checked with rclpy as the independent client.
+
+Each was a behaviour of ros2-client 0.12.1, fixed in the vendored copy (third_party/ros2-client,
+third_party/README.md) and checked here from the outside on a running ``/panda_sim``:
+
+- ``/clock`` had two types: every node's spinner subscribed to it as ``builtin_interfaces/msg/Time``
+  beside the simulator's ``rosgraph_msgs/msg/Clock`` publisher, so ``ros2 topic echo /clock``
+  refused the topic;
+- ``/parameter_events`` was published TRANSIENT_LOCAL, so a late ``ros2 topic echo`` replayed old
+  events (rclcpp publishes it volatile);
+- ``ros2 param describe`` showed "(description missing, not implemented)" and no ranges.
+
+And the ROS arguments a ROS user writes (``ros2 run``, launch files): ``--params-file`` with node
+names and wildcards, ``-r FROM:=TO`` topic and service remapping, ``__node``/``__ns``,
+``--log-level``; each node takes a ``task`` parameter.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from rcl_interfaces.msg import ParameterType
+from rcl_interfaces.srv import DescribeParameters
+from rclpy.qos import DurabilityPolicy
+from ros_graph import SIM
+from ros_harness import Probe, RustNodeLauncher, ros_args
+from sensor_msgs.msg import JointState
+
+NODE = "panda_sim"
+
+
+def start(rust_node: RustNodeLauncher, probe: Probe, *params: str) -> None:
+    rust_node(SIM, NODE, args=ros_args(*params))
+    assert probe.wait_for_node(NODE), probe.node_names()
+
+
+def test_clock_has_one_type(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    start(rust_node, probe)
+    assert probe.spin_until(lambda: "/clock" in probe.topic_types(), 10.0)
+    # Give discovery time to list every endpoint of the node (its spinner's
+    # subscription is created with the node).
+    probe.spin_until(lambda: probe.node.get_subscriptions_info_by_topic("/clock"), 5.0)
+    assert probe.topic_types()["/clock"] == ["rosgraph_msgs/msg/Clock"]
+    subs = probe.node.get_subscriptions_info_by_topic("/clock")
+    assert subs, "the node's own /clock subscription (for use_sim_time) is listed"
+    assert {s.topic_type for s in subs} == {"rosgraph_msgs/msg/Clock"}
+
+
+def test_parameter_events_are_volatile(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    start(rust_node, probe)
+    assert probe.spin_until(
+        lambda: any(p.node_name == NODE for p in probe.node.get_publishers_info_by_topic("/parameter_events")),
+        10.0,
+    )
+    ours = [p for p in probe.node.get_publishers_info_by_topic("/parameter_events") if p.node_name == NODE]
+    assert ours and all(p.qos_profile.durability == DurabilityPolicy.VOLATILE for p in ours), [
+        p.qos_profile for p in ours
+    ]
+
+
+def test_describe_gives_description_range_and_read_only(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    start(rust_node, probe)
+    names = ["control_rate_hz", "stepping_mode", "task", "seed"]
+    resp = probe.call(DescribeParameters, f"/{NODE}/describe_parameters", DescribeParameters.Request(names=names))
+    d = {x.name: x for x in resp.descriptors}
+    assert set(d) == set(names), resp
+    rate = d["control_rate_hz"]
+    assert rate.type == ParameterType.PARAMETER_DOUBLE
+    assert "Hz" in rate.description and "not implemented" not in rate.description, rate.description
+    assert [(r.from_value, r.to_value) for r in rate.floating_point_range] == [(1.0, 1000.0)]
+    assert not rate.read_only
+    assert "lockstep" in d["stepping_mode"].additional_constraints, d["stepping_mode"]
+    assert d["task"].read_only and "task file" in d["task"].description
+    assert d["seed"].type == ParameterType.PARAMETER_INTEGER
+
+
+def test_a_params_file_sets_parameters_by_node_name_and_wildcard(
+    probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
+) -> None:
+    params = tmp_path / "params.yaml"
+    params.write_text(
+        "/**:\n  ros__parameters:\n    watchdog_timeout_s: 0.5\n"
+        "panda_sim:\n  ros__parameters:\n    seed: 11\n    scenario: permanent\n"
+        "ik_baseline:\n  ros__parameters:\n    seed: 99\n"
+    )
+    # A -p after the file wins, as in rcl.
+    rust_node(SIM, NODE, args=["--ros-args", "--params-file", str(params), "-p", "scenario:=intermittent"])
+    assert probe.get_parameter(NODE, "watchdog_timeout_s").double_value == 0.5
+    assert probe.get_parameter(NODE, "seed").integer_value == 11
+    assert probe.get_parameter(NODE, "scenario").string_value == "intermittent"
+
+
+def test_a_bad_params_file_is_refused_at_start_with_its_name(
+    probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
+) -> None:
+    params = tmp_path / "bad.yaml"
+    params.write_text("panda_sim:\n  seed: 3\n")
+    proc = rust_node(SIM, NODE, args=["--ros-args", "--params-file", str(params)], wait=False)
+    deadline = time.monotonic() + 20.0
+    while proc.alive() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not proc.alive() and proc.popen.returncode != 0, proc.describe()
+    assert str(params) in proc.stderr() and "ros__parameters" in proc.stderr(), proc.stderr()
+
+
+def test_topics_services_and_the_node_are_remapped(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    rust_node(
+        SIM,
+        "sim2",
+        namespace="/ftc",
+        args=[
+            "--ros-args",
+            "-r", "__node:=sim2",
+            "-r", "__ns:=/ftc",
+            "-r", "/joint_states:=/robot/joint_states",
+            "-r", "/panda_sim/reset_episode:=/ftc/restart",
+            "--log-level", "info",
+        ],
+    )
+    assert probe.spin_until(lambda: "/robot/joint_states" in probe.topic_types(), 10.0), probe.topic_types()
+    assert "/joint_states" not in probe.topic_types()
+    msg = probe.first(JointState, "/robot/joint_states")
+    assert msg is not None and len(msg.name) == 9
+    assert probe.spin_until(lambda: "/ftc/restart" in probe.service_types(), 10.0), probe.service_types()
+    # The system's names are absolute (ros/src/names.rs): the others stay where they were.
+    assert "/panda_sim/reset_episode" not in probe.service_types()
+    assert "/panda_sim/inject_fault" in probe.service_types()
+
+
+def _pose(t):
+    """A geometry_msgs/Transform as a 4×4 matrix."""
+    import numpy as np
+    import pinocchio as pin
+
+    q = pin.Quaternion(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z)
+    m = np.eye(4)
+    m[:3, :3] = q.toRotationMatrix()
+    m[:3, 3] = [t.translation.x, t.translation.y, t.translation.z]
+    return m
+
+
+def test_robot_description_and_tf_are_the_scene_as_pinocchio_sees_it(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    import numpy as np
+    import pinocchio as pin
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from tf2_msgs.msg import TFMessage
+
+    start(rust_node, probe, "scenario:=permanent")
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    description = probe.first(String, "/robot_description", qos=latched)
+    assert description is not None and '<robot name="ftc_scene">' in description.data
+    static = probe.first(TFMessage, "/tf_static", qos=latched)
+    assert static is not None
+    # /tf and /joint_states of the same step (same stamp).
+    tf_msgs: list = []
+    joints: list = []
+    tf_sub = probe.node.create_subscription(TFMessage, "/tf", tf_msgs.append, 100)
+    js_sub = probe.node.create_subscription(JointState, "/joint_states", joints.append, 100)
+
+    def paired():
+        stamps = {(m.header.stamp.sec, m.header.stamp.nanosec) for m in joints}
+        return [m for m in tf_msgs if (m.transforms[0].header.stamp.sec, m.transforms[0].header.stamp.nanosec) in stamps]
+
+    assert probe.spin_until(lambda: bool(paired()), 10.0)
+    probe.node.destroy_subscription(tf_sub)
+    probe.node.destroy_subscription(js_sub)
+    tf = paired()[-1]
+    stamp = (tf.transforms[0].header.stamp.sec, tf.transforms[0].header.stamp.nanosec)
+    js = next(m for m in joints if (m.header.stamp.sec, m.header.stamp.nanosec) == stamp)
+    moving = {t.child_frame_id for t in tf.transforms}
+    assert moving == {f"panda_link{i}" for i in range(1, 8)} | {"panda_leftfinger", "panda_rightfinger", "drawer_top"}
+
+    # Chain the transforms from world to the TCP ...
+    parent = {t.child_frame_id: (t.header.frame_id, _pose(t.transform)) for t in [*static.transforms, *tf.transforms]}
+
+    def world(frame: str):
+        if frame == "world":
+            return np.eye(4)
+        p, m = parent[frame]
+        return world(p) @ m
+
+    # ... and compare with Pinocchio's forward kinematics of the published URDF at the measured positions.
+    model = pin.buildModelFromXML(description.data)
+    data = model.createData()
+    q = pin.neutral(model)
+    for name, pos in zip(js.name, js.position):
+        jid = model.getJointId(name)
+        q[model.joints[jid].idx_q] = pos
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    for frame in ("panda_hand_tcp", "panda_leftfinger", "panda_link4"):
+        expected = data.oMf[model.getFrameId(frame)].homogeneous
+        assert np.allclose(world(frame), expected, atol=1e-9), (frame, world(frame), expected)
+
+
+def test_a_refused_command_reaches_rosout_under_the_node_name(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    from rcl_interfaces.msg import Log
+    from std_msgs.msg import Float64MultiArray
+
+    start(rust_node, probe)
+    logs: list = []
+    probe.node.create_subscription(Log, "/rosout", logs.append, 100)
+    pub = probe.publisher(Float64MultiArray, "/panda_sim/commands")
+
+    def refused() -> list:
+        return [m for m in logs if m.name == NODE and "command rejected" in m.msg]
+
+    # Three values where nine are wanted: refused, logged as a warning.
+    for _ in range(50):
+        pub.publish(Float64MultiArray(data=[0.0, 0.0, 0.0]))
+        if probe.spin_until(lambda: bool(refused()), 0.2):
+            break
+    got = refused()
+    assert got, [(m.name, m.msg) for m in logs]
+    assert got[0].level == Log.WARN and "9" in got[0].msg, got[0]
+
+
+def test_a_late_joiner_of_active_policy_gets_the_current_policy_only(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    """RustDDS kept every sample of a keep-last-1 transient-local writer while no reader was
+    matched, so a late `ros2 topic echo /ppo_policy/active_policy` replayed old policies
+    (third_party/rustdds)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from ros_graph import POLICY
+    from ros_harness import REPO
+    from ros_interfaces import ActivePolicy, SwapPolicy
+
+    rust_node(POLICY, "ppo_policy")
+    for name in ("paper_reward.onnx", "default.onnx", "paper_reward.onnx"):
+        resp = probe.call(
+            SwapPolicy, "/ppo_policy/swap_policy", SwapPolicy.Request(path=str(REPO / "policies" / name)), timeout=30.0
+        )
+        assert resp.success, resp.message
+    probe.spin_for(0.5)
+    latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    got: list = []
+    sub = probe.node.create_subscription(ActivePolicy, "/ppo_policy/active_policy", got.append, latched)
+    probe.spin_until(lambda: bool(got), 10.0)
+    probe.spin_for(1.0)  # anything older would arrive with it
+    probe.node.destroy_subscription(sub)
+    assert [m.path.rsplit("/", 1)[-1] for m in got] == ["paper_reward.onnx"], [m.path for m in got]
