@@ -15,11 +15,23 @@ phase() {
 }
 
 phase cargo fmt --all -- --check
+# The venv (pip: downloads and unpacking, little CPU) is made while clippy
+# compiles; its output is shown when it is done.
+venv_log=$(mktemp)
+scripts/setup-python.sh >"$venv_log" 2>&1 &
+venv_pid=$!
 phase cargo clippy --workspace --all-targets -- -D warnings
-# The venv and the interface packages first: some Rust tests check against
-# the ROS 2 files installed there (msgs/tests/msg_files_match_structs.rs),
+echo "== [$((SECONDS - t0)) s] scripts/setup-python.sh (started with clippy)" >&2
+if ! wait "$venv_pid"; then
+  cat "$venv_log" >&2
+  echo "scripts/setup-python.sh failed" >&2
+  exit 1
+fi
+cat "$venv_log" >&2
+rm -f "$venv_log"
+# The venv and the interface packages before the Rust tests: some check
+# against the ROS 2 files installed there (msgs/tests/msg_files_match_structs.rs),
 # and under CI=true a missing build product fails a test instead of skipping it.
-phase scripts/setup-python.sh
 phase scripts/build-interfaces.sh .venv
 phase cargo test --workspace --release
 # Every library (the Python extension's cdylib too), binary and example in one
@@ -27,6 +39,9 @@ phase cargo test --workspace --release
 # Python tests' own build call (tests/cargo_artifacts.py) finds everything built.
 phase cargo build --workspace --release --lib --bins --examples
 phase training/build.sh .venv --prebuilt "${CARGO_TARGET_DIR:-target}/release/libftc_env.so"
+# The ament package `ftc` into the venv (tests/ros/test_ros_package.py), from
+# the binaries just built: the tests' feature set, so cargo only checks here.
+phase scripts/build-ros-package.sh .venv --workspace --bins --examples
 phase .venv/bin/ruff check training tests scripts scaleout
 phase .venv/bin/python -m pytest -q --durations=15 training tests scaleout/tests
 echo "== [$((SECONDS - t0)) s] all passed" >&2

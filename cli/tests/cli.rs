@@ -53,6 +53,26 @@ fn an_unknown_controller_is_refused_with_the_choices() {
     }
 }
 
+/// The `--controller` help of each command lists core's IK modes (the
+/// help text is written out for clap; core's list is the one source).
+#[test]
+fn controller_help_lists_every_ik_mode_of_core() {
+    for cmd in ["episode", "eval", "report", "launch"] {
+        let out = ftc(&[cmd, "--help"]);
+        assert!(out.status.success(), "ftc {cmd} --help failed");
+        let help = text(&out.stdout);
+        let words: Vec<&str> = help
+            .split(|c: char| !(c.is_ascii_lowercase() || c == '-'))
+            .collect();
+        for mode in ftc_core::controller::IkMode::NAMES {
+            assert!(
+                words.contains(&mode),
+                "`ftc {cmd} --help` lacks the IK mode {mode}:\n{help}"
+            );
+        }
+    }
+}
+
 #[test]
 fn an_unknown_scenario_and_a_bad_fault_model_are_refused() {
     let out = ftc(&["episode", "--scenario", "no_such_scenario"]);

@@ -327,8 +327,15 @@ pub fn evaluate(
     episodes: usize,
     seed: u64,
 ) -> Result<Vec<ScenarioResult>> {
-    let plan: Vec<(&Scenario, usize)> = scenarios.iter().map(|s| (s, episodes)).collect();
-    evaluate_counts(cfg, make, oracle, &plan, seed)
+    evaluate_perturbed(
+        cfg,
+        make,
+        oracle,
+        scenarios,
+        episodes,
+        seed,
+        &Perturbation::none(),
+    )
 }
 
 /// [`evaluate`] in the world `perturbation` makes of `cfg`
@@ -342,14 +349,8 @@ pub fn evaluate_perturbed(
     seed: u64,
     perturbation: &Perturbation,
 ) -> Result<Vec<ScenarioResult>> {
-    let ranges: Vec<(&Scenario, Range<usize>)> =
-        scenarios.iter().map(|s| (s, 0..episodes)).collect();
-    let outcomes = evaluate_episodes_perturbed(cfg, make, oracle, &ranges, seed, perturbation)?;
-    Ok(scenarios
-        .iter()
-        .zip(outcomes)
-        .map(|(sc, o)| summarise(sc, o))
-        .collect())
+    let plan: Vec<(&Scenario, usize)> = scenarios.iter().map(|s| (s, episodes)).collect();
+    evaluate_plan(cfg, make, oracle, &plan, seed, perturbation)
 }
 
 /// [`evaluate`] with its own episode count per scenario: scenario `k` runs
@@ -362,8 +363,21 @@ pub fn evaluate_counts(
     plan: &[(&Scenario, usize)],
     seed: u64,
 ) -> Result<Vec<ScenarioResult>> {
+    evaluate_plan(cfg, make, oracle, plan, seed, &Perturbation::none())
+}
+
+/// The rows of `plan`'s first episodes of each scenario, run in the world
+/// `perturbation` makes of `cfg`: what every `evaluate*` comes down to.
+fn evaluate_plan(
+    cfg: &Arc<TaskConfig>,
+    make: &(dyn Fn() -> Result<Box<dyn Controller>> + Sync),
+    oracle: bool,
+    plan: &[(&Scenario, usize)],
+    seed: u64,
+    perturbation: &Perturbation,
+) -> Result<Vec<ScenarioResult>> {
     let ranges: Vec<(&Scenario, Range<usize>)> = plan.iter().map(|&(s, n)| (s, 0..n)).collect();
-    let outcomes = evaluate_episodes(cfg, make, oracle, &ranges, seed)?;
+    let outcomes = evaluate_episodes_perturbed(cfg, make, oracle, &ranges, seed, perturbation)?;
     Ok(plan
         .iter()
         .zip(outcomes)

@@ -14,6 +14,7 @@
 //! the descriptions (they are shown by [`ParamTable::help`] instead).
 
 use std::{
+    borrow::Cow,
     collections::BTreeMap,
     fmt::Write as _,
     sync::{Arc, Mutex},
@@ -41,7 +42,7 @@ enum Rule {
 pub struct ParamSpec {
     name: &'static str,
     default: ParameterValue,
-    description: &'static str,
+    description: Cow<'static, str>,
     rules: Vec<Rule>,
     read_only: bool,
 }
@@ -51,7 +52,7 @@ impl ParamSpec {
         Self {
             name,
             default,
-            description: "",
+            description: Cow::Borrowed(""),
             rules: Vec::new(),
             read_only: false,
         }
@@ -78,8 +79,8 @@ impl ParamSpec {
     }
 
     /// What the parameter means, with its unit ("control loop rate, in Hz").
-    pub fn describe(mut self, description: &'static str) -> Self {
-        self.description = description;
+    pub fn describe(mut self, description: impl Into<Cow<'static, str>>) -> Self {
+        self.description = description.into();
         self
     }
 
@@ -167,7 +168,7 @@ impl ParamSpec {
         ParameterDescriptor {
             name: self.name.to_owned(),
             param_type: self.default.to_parameter_type(),
-            description: self.description.to_owned(),
+            description: self.description.to_string(),
             additional_constraints: constraints.join("; "),
             read_only: self.read_only,
             dynamic_typing: false,

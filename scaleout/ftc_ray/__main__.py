@@ -1,15 +1,19 @@
-"""`python -m ftc_ray eval ...`: `ftc eval` over a Ray cluster (same options, same JSON schema)."""
+"""`python -m ftc_ray eval|report ...`: `ftc eval` and `ftc report` over a Ray cluster (same options, same
+outputs)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import time
+from pathlib import Path
 
 import ray
 
 from ftc_ray.eval import EvalJob, run_eval
+from ftc_ray.report import DEFAULT_CONTROLLERS, ReportJob, run_report
 
 
 def main(argv=None) -> int:
@@ -27,15 +31,32 @@ def main(argv=None) -> int:
     e.add_argument("--task", default=None, help="task file (default: the shipped assets/task.yaml)")
     e.add_argument("--json", default=None, help="write ftc eval's JSON document here")
     e.add_argument("--md", default=None, help="write the Markdown table here")
-    e.add_argument("--chunk", type=int, default=4, help="episodes per Ray task")
-    e.add_argument("--workers", type=int, default=None, help="actors (default: the cluster's CPUs)")
-    e.add_argument("--threads-per-worker", type=int, default=1)
-    e.add_argument("--no-progress", action="store_true")
+    r = sub.add_parser("report", help="ftc report, each cell's episodes split by seed range over Ray workers")
+    r.add_argument("--controllers", default=DEFAULT_CONTROLLERS, help="comma-separated IK modes and policy files")
+    r.add_argument("--joints", default="all", help="all (the seven arm joints) or a comma-separated list")
+    r.add_argument("--models", default="paper,locked,limp,weak",
+                   help="comma-separated fault models: paper | locked | limp | weak | weak:S | stuck_at:V")
+    r.add_argument("--episodes", type=int, default=20, help="episodes per cell")
+    r.add_argument("--paper-episodes", type=int, default=None,
+                   help="episodes per headline cell (default: --episodes)")
+    r.add_argument("--seed", type=int, default=0, help="base seed (episode i: derive_seed(seed, i))")
+    r.add_argument("--task", default=None, help="task file (default: the shipped assets/task.yaml)")
+    r.add_argument("--out", default="results/report", help="output path without extension (.md, .csv, .json)")
+    r.add_argument("--machine", default="not stated", help="the machine, in words, for the report's header")
+    for q in (e, r):
+        if q is r:
+            q.add_argument("--address", default="auto", help="Ray cluster address (auto | local | HOST:PORT)")
+        q.add_argument("--chunk", type=int, default=4, help="episodes per Ray task")
+        q.add_argument("--workers", type=int, default=None, help="actors (default: the cluster's CPUs)")
+        q.add_argument("--threads-per-worker", type=int, default=1)
+        q.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
-    if a.episodes < 1 or a.chunk < 1:
-        p.error("--episodes and --chunk must be ≥ 1")
+    if a.episodes < 1 or a.chunk < 1 or (a.command == "report" and a.paper_episodes is not None and a.paper_episodes < 1):
+        p.error("--episodes, --paper-episodes and --chunk must be ≥ 1")
     ray.init(address=None if a.address == "local" else a.address, log_to_driver=False,
              include_dashboard=False if a.address == "local" else None)
+    if a.command == "report":
+        return report(a, argv)
     job = EvalJob(controller=a.controller, scenarios=a.scenarios, fault_joint=a.fault_joint,
                   fault_model=a.fault_model, episodes=a.episodes, seed=a.seed, task=a.task, chunk=a.chunk,
                   threads_per_worker=a.threads_per_worker)
@@ -57,6 +78,27 @@ def main(argv=None) -> int:
     if a.md:
         with open(a.md, "w") as f:
             f.write(table)
+    return 0
+
+
+def report(a: argparse.Namespace, argv) -> int:
+    job = ReportJob(controllers=a.controllers, joints=a.joints, models=a.models, episodes=a.episodes,
+                    paper_episodes=a.paper_episodes, seed=a.seed, task=a.task, chunk=a.chunk,
+                    threads_per_worker=a.threads_per_worker)
+    command = shlex.join(["python", "-m", "ftc_ray", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        md, csv, doc = run_report(job, workers=a.workers, progress=not a.no_progress, command=command,
+                                  machine=a.machine)
+    except ValueError as e:  # a bad controller, joint, model or task file: ftc report's message
+        print(f"python -m ftc_ray report: {e}", file=sys.stderr)
+        return 2
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    Path(f"{out}.md").write_text(md)
+    Path(f"{out}.csv").write_text(csv)
+    Path(f"{out}.json").write_text(json.dumps(doc, indent=2))
+    print(md, end="")
+    print(f"wrote {out}.{{md,csv,json}}", file=sys.stderr)
     return 0
 
 

@@ -1,12 +1,13 @@
 """ftc_ray on a real two-node Ray cluster on this machine (`ray start --head` and a second
 `ray start --address`, one CPU each, loopback ports): distributed eval equals in-process `ftc eval`
-episode by episode, a killed node loses no episode, and a 2-actor training smoke run exports a
-valid policy."""
+episode by episode, a distributed report equals `ftc report` row by row, a killed node loses no
+episode, and a 2-actor training smoke run exports a valid policy."""
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -144,6 +145,45 @@ def test_distributed_eval_equals_in_process_episode_by_episode(cluster, tmp_path
         assert {k: v for k, v in a.items() if k not in strip} == {k: v for k, v in b.items() if k not in strip}
     assert set(doc) - {"ray", "via"} == set(local), "the same document schema as ftc eval --json (--graph has via too)"
     assert "| scenario (ik-fault-aware)" in table
+
+
+def test_distributed_report_equals_ftc_report(cluster, tmp_path):
+    from ftc_ray import ReportJob, run_report
+
+    opts = {"controllers": "ik-fault-aware,ik-qp-fault-aware-oracle", "joints": "panda_joint3,panda_joint5",
+            "models": "paper", "episodes": 2, "paper_episodes": 3, "seed": 11}
+    md, csv, doc = run_report(ReportJob(**opts, chunk=2), progress=False, command="ray test", machine="this box")
+    ftc = cargo_artifacts.executable("ftc-cli", "ftc")
+    out = tmp_path / "local"
+    args = [str(ftc), "report", "--out", str(out)]
+    for k, v in opts.items():
+        args += [f"--{k.replace('_', '-')}", str(v)]
+    subprocess.run(args, check=True, capture_output=True, timeout=600)
+    local = json.loads((tmp_path / "local.json").read_text())
+    assert csv == (tmp_path / "local.csv").read_text(), "every (controller, cell) row as ftc report's, to the byte"
+    for key in ("cells", "feasibility", "headline_feasibility", "yardstick", "rule", "models"):
+        assert doc[key] == local[key], key
+    assert doc["via"] == "ray" and doc["ray"]["nodes"] == 2 and doc["ray"]["chunks_retried"] == 0
+    assert set(local) <= set(doc), "ftc report's JSON keys, and the Ray ones"
+    # The Markdown differs only in its header (command, machine, timing) and the controllers' wall times.
+    timing = re.compile(r"^(Command: .*|Machine: .*|\| `[^`]+` \| \d+ \| [\d.]+ \| [\d.]+ \||\| controller \| episodes \| .*)$")
+
+    def tables(text: str) -> list[str]:
+        return [line for line in text.splitlines() if not timing.match(line)]
+
+    assert tables(md) == tables((tmp_path / "local.md").read_text())
+    assert "over Ray, 2 workers on 2 nodes" in md and "episodes/s (over Ray)" in md
+
+
+def test_a_bad_report_option_is_refused_before_any_actor_starts():
+    from ftc_ray import ReportJob, run_report
+
+    with pytest.raises(ValueError, match="invalid IK mode: nope"):
+        run_report(ReportJob(controllers="ik,nope"), progress=False)
+    with pytest.raises(ValueError, match="panda_joint9"):
+        run_report(ReportJob(joints="panda_joint9"), progress=False)
+    with pytest.raises(ValueError, match="fault model"):
+        run_report(ReportJob(models="sticky"), progress=False)
 
 
 def test_ray_rollouts_train_as_the_local_trainer_and_export_a_valid_policy(cluster, tmp_path):

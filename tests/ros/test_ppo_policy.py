@@ -208,6 +208,10 @@ def test_a_swap_during_an_episode_changes_the_policy_with_no_gap(
     assert r.success and r.content_hash == sha256(SHIPPED), r.message
     step_at_swap = watch.last.step
     assert probe.spin_until(lambda: watch.active_is(content_hash=sha256(SHIPPED)), 10.0)
+    # `ros2 param get /ppo_policy policy_path` names what runs after a service swap too
+    # (set before the service answered), and that record loads nothing again.
+    path = probe.get_parameter("ppo_policy", "policy_path").string_value
+    assert Path(path).resolve() == Path(SHIPPED).resolve(), path
     r = swap(probe, other)
     assert r.success, r.message
     assert r.content_hash == sha256(other)
@@ -230,7 +234,9 @@ def test_a_swap_during_an_episode_changes_the_policy_with_no_gap(
     assert int(value(c, "rejected")) == 0, c
     assert int(value(c, "received")) >= 0.8 * watch.last.step, c
     assert all(len(cmd) == 9 and all(map(math.isfinite, cmd)) for cmd in watch.commands)
-    # The node's /diagnostics (every 0.5 s) count both swaps.
+    path = probe.get_parameter("ppo_policy", "policy_path").string_value
+    assert Path(path).resolve() == other.resolve(), path
+    # The node's /diagnostics (every 0.5 s) count both swaps (and no reload of the record).
     assert probe.spin_until(
         lambda: (
             (p := watch.diagnostics.status("ppo_policy: policy")) is not None

@@ -276,13 +276,12 @@ impl ControllerSpec<'_> {
         episodes: usize,
         seed: u64,
     ) -> Result<Vec<ScenarioResult>> {
-        crate::eval::evaluate(
+        self.evaluate_perturbed(
             cfg,
-            self.make.as_ref(),
-            self.oracle,
             scenarios,
             episodes,
             seed,
+            &crate::perturb::Perturbation::none(),
         )
     }
 
@@ -327,6 +326,9 @@ pub struct Comparison {
 pub struct ControllerRun {
     /// The controller.
     pub controller: String,
+    /// Whether it read the drivers' fault state (an oracle).
+    #[serde(skip)]
+    pub oracle: bool,
     /// Episodes run in all.
     pub episodes_run: usize,
     /// Wall-clock time of its evaluation, s.
@@ -364,6 +366,10 @@ pub struct Report {
     pub feasibility: Vec<feasibility::FeasibilityCell>,
     /// The bound for the paper's fault over the headline cells' `paper_episodes` start poses.
     pub headline_feasibility: Option<feasibility::FeasibilityCell>,
+    /// Where the episodes ran, for the Markdown's throughput column
+    /// (`in-process` unless set, e.g. `over Ray`).
+    #[serde(skip)]
+    pub ran: Option<String>,
 }
 
 /// `P(X ≥ b)` for `X ~ Bin(b + c, ½)`: the exact one-sided McNemar p-value
@@ -415,7 +421,8 @@ pub fn compare(ours: &ScenarioResult, yardstick: &ScenarioResult) -> Comparison 
 /// `episodes`. After each
 /// controller, `progress` gets the report so far (the controllers done, in
 /// the order given; marks once the yardstick has run), so a long run can be
-/// written out as it goes.
+/// written out as it goes. ([`Report::start`] and [`Report::add_run`] are
+/// the same steps for episodes run elsewhere, e.g. on a Ray cluster.)
 #[allow(clippy::too_many_arguments)]
 pub fn run_report(
     cfg: &Arc<TaskConfig>,
@@ -427,80 +434,144 @@ pub fn run_report(
     seed: u64,
     progress: &mut dyn FnMut(&Report),
 ) -> Result<Report> {
-    let plan: Vec<(&Scenario, usize)> = cells
-        .iter()
-        .map(|c| {
-            (
-                &c.faults,
-                if c.headline() {
-                    paper_episodes
-                } else {
-                    episodes
-                },
-            )
-        })
-        .collect();
-    let mut report = Report {
-        seed,
-        episodes,
-        paper_episodes,
-        models,
-        cells: cells.clone(),
-        runs: Vec::new(),
-        yardstick: None,
-        feasibility: Vec::new(),
-        headline_feasibility: None,
-    };
-    // The ceiling first: it needs no controller.
-    let ik = crate::controller::IkBaselineConfig::shipped()?;
-    let mut joints: Vec<String> = Vec::new();
-    for c in &report.cells {
-        if !c.joint.is_empty() && !joints.contains(&c.joint) {
-            joints.push(c.joint.clone());
-        }
-    }
-    report.feasibility =
-        feasibility::feasibility_table(cfg, &ik, &joints, &report.models, episodes, seed)?;
-    if report
-        .cells
-        .iter()
-        .any(|c| c.headline() && !c.joint.is_empty())
-    {
-        let paper = ModelChoice::parse("paper")?;
-        report.headline_feasibility = feasibility::feasibility_table(
-            cfg,
-            &ik,
-            &[PAPER_JOINT.to_string()],
-            &[paper],
-            paper_episodes,
-            seed,
-        )?
-        .pop();
-    }
-    let mut oracle_flags = Vec::new();
+    let mut report = Report::start(cfg, cells, models, episodes, paper_episodes, seed)?;
     for spec in controllers {
         let started = Instant::now();
+        let plan = report.plan();
         let results = evaluate_counts(cfg, spec.make.as_ref(), spec.oracle, &plan, seed)?;
-        let wall_s = started.elapsed().as_secs_f64();
-        let episodes_run = plan.iter().map(|p| p.1).sum();
-        report.runs.push(ControllerRun {
-            controller: spec.name.clone(),
+        report.add_run(
+            &spec.name,
+            spec.oracle,
+            results,
+            started.elapsed().as_secs_f64(),
+        )?;
+        progress(&report);
+    }
+    Ok(report)
+}
+
+impl Report {
+    /// A report with no controller run yet: the cells, their episode counts
+    /// (`paper_episodes` for the headline cells, `episodes` for the others)
+    /// and the feasibility ceiling, which needs no controller.
+    pub fn start(
+        cfg: &Arc<TaskConfig>,
+        cells: Vec<Cell>,
+        models: Vec<ModelChoice>,
+        episodes: usize,
+        paper_episodes: usize,
+        seed: u64,
+    ) -> Result<Self> {
+        let mut report = Report {
+            seed,
+            episodes,
+            paper_episodes,
+            models,
+            cells,
+            runs: Vec::new(),
+            yardstick: None,
+            feasibility: Vec::new(),
+            headline_feasibility: None,
+            ran: None,
+        };
+        let ik = crate::controller::IkBaselineConfig::shipped()?;
+        let mut joints: Vec<String> = Vec::new();
+        for c in &report.cells {
+            if !c.joint.is_empty() && !joints.contains(&c.joint) {
+                joints.push(c.joint.clone());
+            }
+        }
+        report.feasibility =
+            feasibility::feasibility_table(cfg, &ik, &joints, &report.models, episodes, seed)?;
+        if report
+            .cells
+            .iter()
+            .any(|c| c.headline() && !c.joint.is_empty())
+        {
+            let paper = ModelChoice::parse("paper")?;
+            report.headline_feasibility = feasibility::feasibility_table(
+                cfg,
+                &ik,
+                &[PAPER_JOINT.to_string()],
+                &[paper],
+                paper_episodes,
+                seed,
+            )?
+            .pop();
+        }
+        Ok(report)
+    }
+
+    /// Episodes of cell `k`: `paper_episodes` for a headline cell, else `episodes`.
+    pub fn episodes_of(&self, k: usize) -> usize {
+        if self.cells[k].headline() {
+            self.paper_episodes
+        } else {
+            self.episodes
+        }
+    }
+
+    /// Every cell's scenario and episode count, in cell order: what each
+    /// controller runs ([`crate::eval::evaluate_counts`]).
+    pub fn plan(&self) -> Vec<(&Scenario, usize)> {
+        (0..self.cells.len())
+            .map(|k| (&self.cells[k].faults, self.episodes_of(k)))
+            .collect()
+    }
+
+    /// Adds one controller's rows (one per cell, in cell order, each with
+    /// [`Report::episodes_of`] outcomes from the report's seed), run in
+    /// `wall_s` seconds, and compares every run with the yardstick: the QP
+    /// oracle when it has run, else the first oracle controller.
+    pub fn add_run(
+        &mut self,
+        controller: &str,
+        oracle: bool,
+        results: Vec<ScenarioResult>,
+        wall_s: f64,
+    ) -> Result<()> {
+        let refused = |reason: String| CoreError::InvalidValue {
+            field: "report run".into(),
+            value: controller.into(),
+            reason,
+        };
+        if results.len() != self.cells.len() {
+            return Err(refused(format!(
+                "{} rows for {} cells",
+                results.len(),
+                self.cells.len()
+            )));
+        }
+        for (k, r) in results.iter().enumerate() {
+            let want = self.episodes_of(k);
+            if r.outcomes.len() != want {
+                return Err(refused(format!(
+                    "cell {k} ({} {} {}) has {} episodes, expected {want}",
+                    self.cells[k].scenario,
+                    self.cells[k].joint,
+                    self.cells[k].model,
+                    r.outcomes.len()
+                )));
+            }
+        }
+        let episodes_run = results.iter().map(|r| r.outcomes.len()).sum();
+        self.runs.push(ControllerRun {
+            controller: controller.to_owned(),
+            oracle,
             episodes_run,
             wall_s,
             episodes_per_s: episodes_run as f64 / wall_s.max(1e-9),
             results,
             comparisons: Vec::new(),
         });
-        oracle_flags.push((spec.oracle, spec.name == YARDSTICK));
-        // The QP oracle when it runs, else the first oracle controller.
-        report.yardstick = oracle_flags
+        self.yardstick = self
+            .runs
             .iter()
-            .position(|&(_, y)| y)
-            .or_else(|| oracle_flags.iter().position(|&(o, _)| o));
-        report.compare_all();
-        progress(&report);
+            .position(|r| r.controller == YARDSTICK)
+            .or_else(|| self.runs.iter().position(|r| r.oracle));
+        self.compare_all();
+        Ok(())
     }
-    Ok(report)
 }
 
 impl Report {
@@ -621,6 +692,7 @@ mod tests {
     fn controller_tables_get_one_column_per_controller() {
         let run = |name: &str| ControllerRun {
             controller: name.into(),
+            oracle: false,
             episodes_run: 0,
             wall_s: 0.0,
             episodes_per_s: 0.0,
@@ -637,6 +709,7 @@ mod tests {
             yardstick: None,
             feasibility: Vec::new(),
             headline_feasibility: None,
+            ran: None,
         };
         let mut s = String::new();
         report.controller_table_header(&mut s, &["schedule", "joint"]);
@@ -685,6 +758,7 @@ mod tests {
         };
         let run = |name: &str, fast: bool| ControllerRun {
             controller: name.into(),
+            oracle: false,
             episodes_run: 0,
             wall_s: 1.0,
             episodes_per_s: 0.0,
@@ -704,6 +778,7 @@ mod tests {
             yardstick: None,
             feasibility: Vec::new(),
             headline_feasibility: None,
+            ran: None,
         };
         assert_eq!(report.headline_cells().len(), 6);
         let md = report.to_markdown("");
@@ -724,6 +799,38 @@ mod tests {
         assert_eq!(c["results"]["ik"]["finished_before_fault_fraction"], 0.4);
         assert_eq!(json["cells"][5]["headline_cell"], true);
         assert_eq!(json["cells"][5]["paper_cell"], false);
+    }
+
+    #[test]
+    fn a_run_that_does_not_fit_the_cells_is_refused() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let models = ModelChoice::parse_list("paper").unwrap();
+        let cells = fault_matrix(&cfg, &[PAPER_JOINT.to_owned()], &models).unwrap();
+        let mut report = Report {
+            seed: 0,
+            episodes: 10,
+            paper_episodes: 10,
+            models,
+            cells: cells.clone(),
+            runs: Vec::new(),
+            yardstick: None,
+            feasibility: Vec::new(),
+            headline_feasibility: None,
+            ran: None,
+        };
+        let rows: Vec<ScenarioResult> = cells.iter().map(|c| fake_result(c, 0)).collect();
+        let e = report
+            .add_run("ik", false, rows[1..].to_vec(), 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("5 rows for 6 cells"), "{e}");
+        // The fake rows hold no outcomes: 0 episodes where 10 were planned.
+        let e = report
+            .add_run("ik", false, rows, 1.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("expected 10"), "{e}");
+        assert!(report.runs.is_empty());
     }
 
     #[test]

@@ -103,7 +103,12 @@ impl Report {
         .ok();
         let yname = self.yardstick.map(|y| self.runs[y].controller.as_str());
         writeln!(s, "{}\n", rule_text(yname)).ok();
-        s += "| controller | episodes | wall s | episodes/s (in-process) |\n|---|---|---|---|\n";
+        writeln!(
+            s,
+            "| controller | episodes | wall s | episodes/s ({}) |\n|---|---|---|---|",
+            self.ran.as_deref().unwrap_or("in-process")
+        )
+        .ok();
         for r in &self.runs {
             writeln!(
                 s,

@@ -19,6 +19,28 @@ pub fn apply_action(
 ) -> usize {
     let a = &cfg.action;
     let dt = cfg.timing.control_dt_s();
+    let from = *targets;
+    offset_within_limits(&from, action, a.clip, limits, targets, |i, x| {
+        let speed = if i < 7 {
+            a.arm_speed_scale
+        } else {
+            a.finger_speed_scale
+        };
+        speed * dt * x * a.action_scale
+    })
+}
+
+/// `out[i] = clamp(from[i] + offset(i, clamp(action[i], ±clip)))` to joint
+/// `i`'s limits, a non-finite action entry read as 0; returns how many
+/// were non-finite. The one per-joint rule of both action interfaces.
+fn offset_within_limits(
+    from: &[f64; NUM_JOINTS],
+    action: &[f32; ACTION_DIM],
+    clip: f64,
+    limits: &[JointLimits; NUM_JOINTS],
+    out: &mut [f64; NUM_JOINTS],
+    offset: impl Fn(usize, f64) -> f64,
+) -> usize {
     let mut non_finite = 0;
     for i in 0..NUM_JOINTS {
         let mut x = action[i] as f64;
@@ -26,13 +48,8 @@ pub fn apply_action(
             non_finite += 1;
             x = 0.0;
         }
-        let speed = if i < 7 {
-            a.arm_speed_scale
-        } else {
-            a.finger_speed_scale
-        };
-        let t = targets[i] + speed * dt * x.clamp(-a.clip, a.clip) * a.action_scale;
-        targets[i] = t.clamp(limits[i].lower, limits[i].upper);
+        let t = from[i] + offset(i, x.clamp(-clip, clip));
+        out[i] = t.clamp(limits[i].lower, limits[i].upper);
     }
     non_finite
 }
@@ -126,23 +143,14 @@ pub fn apply_residual(
     cfg: &TaskConfig,
     out: &mut [f64; NUM_JOINTS],
 ) -> usize {
-    let clip = cfg.action.clip;
-    let mut non_finite = 0;
-    for i in 0..NUM_JOINTS {
-        let mut x = action[i] as f64;
-        if !x.is_finite() {
-            non_finite += 1;
-            x = 0.0;
-        }
+    offset_within_limits(base, action, cfg.action.clip, limits, out, |i, x| {
         let scale = if i < 7 {
             residual.arm_scale_rad
         } else {
             residual.finger_scale_m
         };
-        let t = base[i] + scale * x.clamp(-clip, clip);
-        out[i] = t.clamp(limits[i].lower, limits[i].upper);
-    }
-    non_finite
+        scale * x
+    })
 }
 
 #[cfg(test)]

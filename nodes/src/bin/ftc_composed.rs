@@ -34,6 +34,7 @@
 //!     -p controller:=ik-closed-loop -p control_rate_hz:=1000
 //! ```
 
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _};
@@ -41,6 +42,7 @@ use ftc_core::controller::IkMode;
 use ftc_nodes::task::{load_task, task_file, TASK};
 use ftc_nodes::{
     composed::ComposedLoop,
+    control::process_main,
     sim::{
         endpoints::{warn_failed, SimPublishers, SimServices},
         micros,
@@ -76,43 +78,45 @@ fn controller_parameters() -> ParamTable {
     ParamTable::new(vec![ParamSpec::string(CONTROLLER, "ik-closed-loop")
         .check_with(|v| match v {
             ParameterValue::String(s)
-                if IkMode::from_name(s).is_ok() || s.ends_with(".onnx") => Ok(()),
+                if IkMode::from_name(s).is_ok() || s.ends_with(".onnx") =>
+            {
+                Ok(())
+            }
             other => Err(format!(
-                "{other:?} is not an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle, ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle) or a policy file (*.onnx)"
+                "{other:?} is not an IK mode ({}) or a policy file (*.onnx)",
+                IkMode::names()
             )),
         })
         .read_only()
-        .describe("the controller: an IK mode (ik, ik-closed-loop, ik-fault-aware, ik-fault-aware-oracle, ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle) or the path of a trained policy (*.onnx, checked against the task file)")])
+        .describe(format!(
+            "the controller: an IK mode ({}) or the path of a trained policy (*.onnx, checked against the task file)",
+            IkMode::names()
+        ))])
     .expect("the controller parameter table is valid")
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> ExitCode {
+    let (sim_table, ctl_table) = (realtime_parameters(), controller_parameters());
+    let help = format!(
+        "ftc_composed: the simulated Panda and a controller in one process.\n\n\
+         Usage: ftc_composed [--ros-args -p NAME:=VALUE ...]\n\n\
+         Parameters of the controller's node:\n{}\nParameters of /panda_sim:\n{}",
+        ctl_table.help(),
+        sim_table.help()
+    );
     // Parameter files may address either node by its name.
-    let (own_args, mut ros_args) = RosArgs::split(std::env::args())?;
-    ros_args.resolve_params_files(&[
+    let nodes = [
         panda_sim::NODE,
         names::ik_baseline::NODE,
         names::ppo_policy::NODE,
-    ]);
-    ftc_ros::init_logging(&ros_args, "warn");
-    let (sim_table, ctl_table) = (realtime_parameters(), controller_parameters());
-    match own_args.get(1).map(String::as_str) {
-        None => {}
-        Some("-h" | "--help") => {
-            println!(
-                "ftc_composed: the simulated Panda and a controller in one process.\n\n\
-                 Usage: ftc_composed [--ros-args -p NAME:=VALUE ...]\n\n\
-                 Parameters of the controller's node:\n{}\nParameters of /panda_sim:\n{}",
-                ctl_table.help(),
-                sim_table.help()
-            );
-            return Ok(());
-        }
-        Some(_) => bail!(
-            "unexpected arguments {:?}; use --ros-args -p NAME:=VALUE (see --help)",
-            &own_args[1..]
-        ),
-    }
+    ];
+    process_main("ftc_composed", &nodes, &help, |ros_args| {
+        run(sim_table, ctl_table, ros_args)
+    })
+}
+
+/// The process's two nodes and its loop, until SIGTERM / Ctrl-C.
+fn run(sim_table: ParamTable, ctl_table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
     if ros_args.node_name.is_some() {
         bail!("ftc_composed runs two nodes (/panda_sim and its controller's); -r __node:= is not supported");
     }

@@ -42,8 +42,9 @@
 //! controller goes on, and switched in once ready),
 //! `diagnostics_period_s`. The file set through `policy_path` is checked
 //! where it is set (the SetParameters answer carries the loader's reason)
-//! and loaded again by the worker; a swap through the service leaves the
-//! parameter as it was, so `active_policy` is what tells which policy runs.
+//! and loaded again by the worker. A swap through the service sets
+//! `policy_path` to the new file before it answers (one parameter event, no
+//! second load), so `ros2 param get` and `active_policy` agree on what runs.
 //!
 //! ```text
 //! ROS_DISTRO=jazzy ROS_DOMAIN_ID=7 target/release/ppo_policy --ros-args -p policy_path:=policies/default.onnx
@@ -52,7 +53,7 @@
 use std::{
     path::PathBuf,
     process::ExitCode,
-    sync::{Arc, OnceLock},
+    sync::{Arc, Mutex, OnceLock},
     time::{Duration, Instant, SystemTime},
 };
 
@@ -90,6 +91,11 @@ const DIAGNOSTICS_PERIOD_S: &str = "diagnostics_period_s";
 /// is set (the parameter validator has no other context).
 static CHECK_AGAINST: OnceLock<(Arc<TaskConfig>, String)> = OnceLock::new();
 
+/// The file this node has just swapped in through `swap_policy` and is
+/// writing to its own `policy_path`: the validator accepts it without a
+/// second load (it was loaded and checked a moment ago).
+static SWAPPED_IN: Mutex<Option<String>> = Mutex::new(None);
+
 /// The shipped policy: `policies/` beside the assets folder.
 fn default_policy() -> PathBuf {
     let p = ftc_core::assets::assets_dir().join("../policies/default.onnx");
@@ -102,6 +108,14 @@ fn check_policy_path(value: &ParameterValue) -> Result<(), String> {
     let (ParameterValue::String(path), Some((task, version))) = (value, CHECK_AGAINST.get()) else {
         return Ok(());
     };
+    if SWAPPED_IN
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .as_deref()
+        == Some(path.as_str())
+    {
+        return Ok(());
+    }
     load_policy(std::path::Path::new(path), task, version)
         .map(drop)
         .map_err(|e| format!("refused; the running policy continues: {e}"))
@@ -236,6 +250,9 @@ struct PolicyNode {
     swaps: u64,
     swaps_refused: u64,
     last_refusal: String,
+    /// A `policy_path` this node set itself after a `swap_policy` swap: its
+    /// change event is not a request to load the file again.
+    own_policy_path: Option<String>,
 }
 
 impl PolicyNode {
@@ -266,6 +283,7 @@ impl PolicyNode {
             swaps: 0,
             swaps_refused: 0,
             last_refusal: String::new(),
+            own_policy_path: None,
         };
         node.stamp_active();
         Ok(node)
@@ -321,6 +339,10 @@ impl PolicyNode {
                 }
             }
             (POLICY_PATH, ParameterValue::String(path)) => {
+                if self.own_policy_path.as_deref() == Some(path.as_str()) {
+                    self.own_policy_path = None;
+                    return false; // the node's own record of a swap already done
+                }
                 if let Err((_, e)) = self.worker.request(Tag::Parameter, path) {
                     log::error!("policy_path not loaded: {e}");
                 }
@@ -365,6 +387,28 @@ impl PolicyNode {
             Tag::Parameter => None,
         };
         (swapped, answer)
+    }
+
+    /// After a `swap_policy` swap, `policy_path` says what runs, as after a
+    /// parameter swap (`ros2 param get` and `/parameter_events` see it);
+    /// `current` is the parameter's value now. Returns whether it changed.
+    fn record_swapped_path(&mut self, node: &ros2_client::Node, current: Option<&str>) -> bool {
+        let path = self.active_msg.get().path.clone();
+        if current == Some(path.as_str()) {
+            return false;
+        }
+        *SWAPPED_IN.lock().unwrap_or_else(|e| e.into_inner()) = Some(path.clone());
+        self.own_policy_path = Some(path.clone());
+        let set = node.set_parameter(POLICY_PATH, ParameterValue::String(path));
+        *SWAPPED_IN.lock().unwrap_or_else(|e| e.into_inner()) = None;
+        match set {
+            Ok(()) => true,
+            Err(e) => {
+                self.own_policy_path = None;
+                log::warn!("policy_path not updated after the swap: {e}");
+                false
+            }
+        }
     }
 
     /// A planned `ik` controller is ready: switched in if still wanted.
@@ -508,6 +552,10 @@ fn run(table: ParamTable, ros_args: RosArgs) -> anyhow::Result<()> {
                     let (swapped, reply) = pn.on_prepared(p);
                     announce |= swapped;
                     if let Some((id, resp)) = reply {
+                        if swapped {
+                            let current = params.string(POLICY_PATH);
+                            pn.record_swapped_path(node.node(), current.as_deref());
+                        }
                         answer(id, resp);
                     }
                 }

@@ -26,7 +26,7 @@ pub mod runtime;
 pub mod swap;
 mod switchable;
 
-pub use cli::node_main;
+pub use cli::{node_main, process_main};
 pub use control_loop::{ArmSample, ControlLoop, Decision, DrawerSample};
 pub use diagnostics::LoopStatus;
 pub use history::{History, HISTORY};

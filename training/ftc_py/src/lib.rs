@@ -18,6 +18,7 @@
 //! [`VecEnv::step`].
 
 mod evaluator;
+mod report_plan;
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -569,6 +570,7 @@ impl VecEnv {
 fn _ftc_env(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_class::<evaluator::Evaluator>()?;
+    m.add_class::<report_plan::ReportPlan>()?;
     m.add_function(wrap_pyfunction!(task_info, m)?)?;
     m.add_function(wrap_pyfunction!(task_version, m)?)?;
     m.add_function(wrap_pyfunction!(policy_contract, m)?)?;
