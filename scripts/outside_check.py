@@ -94,8 +94,8 @@ class Scene:
         for pad in self.pads:
             pad_pose = self.robot_base * self.rgdata.oMg[pad]
             req, res = coal.DistanceRequest(), coal.DistanceResult()
-            coal.distance(self.robot_geom.geometryObjects[pad].geometry, coal.Transform3s(pad_pose.homogeneous),
-                          bar, coal.Transform3s(bar_pose.homogeneous), req, res)
+            coal.distance(self.robot_geom.geometryObjects[pad].geometry, coal.Transform3s(pad_pose.rotation, pad_pose.translation),
+                          bar, coal.Transform3s(bar_pose.rotation, bar_pose.translation), req, res)
             gaps.append(res.min_distance)
         return gaps[0], gaps[1]
 
@@ -135,15 +135,15 @@ def check_episode(scene: Scene, trace: dict[str, np.ndarray], faulted: set[str])
     moving = np.concatenate([[False], np.diff(trace["drawer_m"]) > 1e-6])
     rows = np.nonzero((trace["grasping"] > 0.5) & moving)[0]
     both = 0
-    worst = 0.0
+    worst = -np.inf
     for r in rows:
         q9 = np.array([trace[f"q{i}"][r] for i in range(1, 8)] + [trace["finger1"][r], trace["finger2"][r]])
         g = scene.pad_gaps(q9, trace["drawer_m"][r])
         worst = max(worst, *g)
         both += int(max(g) <= PAD_GAP_M)
-    out["grasped_pull_steps"] = int(len(rows))
+    out["grasped_pull_steps"] = len(rows)
     out["both_pads_within_2mm_share"] = both / len(rows) if len(rows) else None
-    out["worst_pad_gap_m"] = worst
+    out["worst_pad_gap_m"] = float(worst) if len(rows) else None
     return out
 
 
