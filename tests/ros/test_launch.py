@@ -155,10 +155,13 @@ def test_ctrl_c_stops_the_graph_cleanly(probe: Probe, ftc) -> None:
         assert probe.spin_until(lambda: len(statuses) >= 10, 60.0), (
             "no episode status from the launched graph"
         )
-        # The graph runs: its statuses arrive. (Not asserted here: the node names. In 2 of
-        # about 6 CI runs rclpy never listed panda_sim by name in this realtime launch while
-        # its samples arrived; under investigation, issue 15. The names are asserted in
-        # test_panda_sim.py, whose nodes the test harness starts.)
+        # The graph runs, and rclpy lists its nodes by name. Names come by ros_discovery_info,
+        # which lags the first samples (about 1.4 s here, ten statuses take 0.2 s): waited
+        # for, within the episode's 8.3 s. (Asserting them at the tenth status was the
+        # stop-22 CI failure.)
+        assert probe.spin_until(lambda: probe.has_node("panda_sim") and probe.has_node("ik_baseline"), 6.0), (
+            f"rclpy lists {probe.node_names()}"
+        )
         assert proc.poll() is None, "ftc launch ended before it was interrupted"
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)
@@ -190,7 +193,9 @@ def test_a_kept_graph_follows_the_episodes_others_start_until_ctrl_c(probe: Prob
         # ... and the graph stays: a ROS user starts the next one.
         assert proc.poll() is None, "ftc launch --keep-running ended after its episode"
         # Graph discovery (ros_discovery_info) may lag the first samples on a loaded box.
-        # (Node names not asserted: see the Ctrl-C test above, issue 15.)
+        assert probe.spin_until(lambda: probe.has_node("panda_sim") and probe.has_node("ik_baseline"), 30.0), (
+            f"rclpy lists {probe.node_names()}"
+        )
         first = statuses.last.episode
         resp = probe.call(
             ResetEpisode, "/panda_sim/reset_episode", ResetEpisode.Request(seed=2, scenario="permanent")
