@@ -107,7 +107,7 @@ def run_report(job: ReportJob, workers: int | None = None, progress: bool = True
               for c in range(len(names))]
     nodes = live_nodes()
     preamble = (f"Command: `{command}`\n\nMachine: {machine}. Wall clock {wall:.0f} s for {total} episodes "
-                f"({total / wall:.1f} episodes/s over Ray, {workers} workers on {nodes} nodes).\n")
+                f"({total / wall:.1f} episodes/s over Ray, {workers} workers on {nodes} node{'' if nodes == 1 else 's'}).\n")
     # A controller's wall time: its chunks' time on the actors, shared by the workers.
     md, csv, doc = local.report(json.dumps(joined), [s / workers for s in busy_s], preamble)
     doc = json.loads(doc)
