@@ -15,20 +15,11 @@ phase() {
 }
 
 phase cargo fmt --all -- --check
-# The venv (pip: downloads and unpacking, little CPU) is made while clippy
-# compiles; its output is shown when it is done.
-venv_log=$(mktemp)
-scripts/setup-python.sh >"$venv_log" 2>&1 &
-venv_pid=$!
 phase cargo clippy --workspace --all-targets -- -D warnings
-echo "== [$((SECONDS - t0)) s] scripts/setup-python.sh (started with clippy)" >&2
-if ! wait "$venv_pid"; then
-  cat "$venv_log" >&2
-  echo "scripts/setup-python.sh failed" >&2
-  exit 1
-fi
-cat "$venv_log" >&2
-rm -f "$venv_log"
+# One after the other: the venv made while clippy compiles was slower on this
+# 2-core box (pip's unpacking and byte-compiling takes CPU from rustc: 587 s
+# for both from a fresh clone, against 410 s in sequence).
+phase scripts/setup-python.sh
 # The venv and the interface packages before the Rust tests: some check
 # against the ROS 2 files installed there (msgs/tests/msg_files_match_structs.rs),
 # and under CI=true a missing build product fails a test instead of skipping it.
