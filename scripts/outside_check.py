@@ -39,8 +39,7 @@ FCI_VELOCITY = [2.1750, 2.1750, 2.1750, 2.1750, 2.6100, 2.6100, 2.6100]
 FCI_ACCELERATION = [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
-# Rounding of the traced positions (7 decimals) bounds a finite-difference speed's error by this, rad/s,
-# at 120 Hz; a speed counts as past its limit only beyond it.
+# Both pads this close to the bar (m), in this share of the grasped pull steps.
 PAD_GAP_M = 0.002
 GRASPED_SHARE = 0.95
 
@@ -120,6 +119,8 @@ def check_episode(scene: Scene, trace: dict[str, np.ndarray], faulted: set[str])
     speed = np.abs(np.diff(q, axis=0)) / dt[:, None]
     accel = np.abs(np.diff(np.diff(q, axis=0) / dt[:, None], axis=0)) / dt[1:, None]
     reflex = bool(trace["reflex"][-1] > 0.5)
+    # The traces round positions to 7 decimals: a finite difference is off by at most this much, so a
+    # speed or acceleration counts as past its limit only beyond it.
     tol_v = 2 * 0.5e-7 / dt.min()
     tol_a = 4 * 0.5e-7 / dt.min() ** 2
     out = {"physics_steps": len(t), "reflex": reflex, "velocity_violations": [], "acceleration_violations": []}

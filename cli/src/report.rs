@@ -205,13 +205,7 @@ pub fn report_command(cfg: &Arc<TaskConfig>, a: ReportArgs) -> Result<()> {
     let paper_episodes = a.paper_episodes.unwrap_or(a.episodes);
     let total: usize = cells
         .iter()
-        .map(|c| {
-            if c.headline() {
-                paper_episodes
-            } else {
-                a.episodes
-            }
-        })
+        .map(|c| c.episodes(a.episodes, paper_episodes))
         .sum();
     eprintln!(
         "ftc report: {} cells × {} controllers, {total} episodes per controller, {} threads",

@@ -212,6 +212,16 @@ impl Cell {
             _ => false,
         }
     }
+
+    /// Episodes this cell runs: `paper_episodes` for a headline cell, else
+    /// `episodes` (the rule of `ftc report --episodes/--paper-episodes`).
+    pub fn episodes(&self, episodes: usize, paper_episodes: usize) -> usize {
+        if self.headline() {
+            paper_episodes
+        } else {
+            episodes
+        }
+    }
 }
 
 /// The matrix: `no_fault` once, then for each fault schedule of
@@ -504,11 +514,7 @@ impl Report {
 
     /// Episodes of cell `k`: `paper_episodes` for a headline cell, else `episodes`.
     pub fn episodes_of(&self, k: usize) -> usize {
-        if self.cells[k].headline() {
-            self.paper_episodes
-        } else {
-            self.episodes
-        }
+        self.cells[k].episodes(self.episodes, self.paper_episodes)
     }
 
     /// Every cell's scenario and episode count, in cell order: what each

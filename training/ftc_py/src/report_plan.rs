@@ -58,11 +58,7 @@ impl ReportPlan {
     }
 
     fn episodes_of(&self, k: usize) -> usize {
-        if self.cells[k].headline() {
-            self.paper_episodes
-        } else {
-            self.episodes
-        }
+        self.cells[k].episodes(self.episodes, self.paper_episodes)
     }
 }
 
