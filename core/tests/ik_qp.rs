@@ -1,8 +1,8 @@
 //! The QP differential IK modes: what they command stays within the shares
 //! of the Franka's limits they were given, a failed joint is commanded where
-//! it is, and the oracle mode copes with the paper's fault on most start
-//! poses (a threshold with margin below what `ftc eval` measures, not a
-//! result chosen in advance).
+//! it is, and the fault-aware modes cope with the paper's fault on most start
+//! poses, also when it strikes during the reach (thresholds with margin
+//! below what `ftc eval` measures, not results chosen in advance).
 
 use std::sync::Arc;
 
@@ -116,6 +116,48 @@ fn the_oracle_qp_opens_the_drawer_by_grasping_with_the_papers_fault_on_most_star
             run_episode(&mut env, &mut c, true).success_strict()
         })
         .count();
-    // `ftc eval` measures 80-90 % on this row; the old oracle IK 40 %.
-    assert!(strict >= 7, "{strict} of {n} strict successes");
+    // `ftc eval` measures 98-100 % on this row (84 % before the reach was
+    // planned around the failed joint); the pseudo-inverse oracle 34 %.
+    assert!(strict >= 10, "{strict} of {n} strict successes");
+}
+
+fn strict_successes(scenario: &str, mode: IkMode, seed: u64, n: u64) -> usize {
+    let mut env = env_with(scenario);
+    let mut c = controller(&env, mode);
+    (0..n)
+        .filter(|&i| {
+            env.reset(derive_seed(seed, i));
+            run_episode(&mut env, &mut c, true).success_strict()
+        })
+        .count()
+}
+
+#[test]
+fn the_qp_with_its_own_detector_plans_around_the_stuck_joint_it_found() {
+    // Before the reach was planned around the detected joint, the detector
+    // named it while the hand followed the Cartesian path into a joint
+    // limit: 39 % on this row. `ftc eval` now measures 100 %.
+    let strict = strict_successes("permanent", IkMode::QpFaultAware, 12, 12);
+    assert!(strict >= 10, "{strict} of 12 strict successes");
+}
+
+#[test]
+fn a_fault_during_the_reach_restarts_it_from_where_the_hand_is() {
+    // A stuck drive striking mid-reach throws the hand tens of centimetres
+    // off a path that runs on the clock; without a restart the oracle QP
+    // closed its fingers in the air (15 % strict on `fault_mid_motion`).
+    // `ftc eval` now measures 86-87 %.
+    let strict = strict_successes("fault_mid_motion", IkMode::QpFaultAwareOracle, 13, 10);
+    assert!(strict >= 6, "{strict} of 10 strict successes");
+}
+
+#[test]
+fn an_intermittent_drive_does_not_flip_the_reach_every_cycle() {
+    // The authors' intermittent pattern flickers step by step near its
+    // switches; read as it came, the failed set (and the IK branch the QP
+    // planned for it) flipped every cycle, and the hand lagged its path:
+    // 60-63 % strict. A joint that failed now stays failed for the QP until
+    // it has worked for a second: `ftc eval` measures 99-100 %.
+    let strict = strict_successes("intermittent", IkMode::QpFaultAwareOracle, 14, 12);
+    assert!(strict >= 10, "{strict} of 12 strict successes");
 }

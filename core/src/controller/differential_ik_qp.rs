@@ -39,10 +39,17 @@ use crate::kinematics::{orientation_error, ArmKinematics, JointVector};
 use crate::motion::{CartesianLimits, JointMotionLimits};
 
 const N: usize = 7;
-/// Rows: x ≤ u (7), −x ≤ −l (7), ±J_p x speed (6), ±J_p x acceleration (6).
-const M: usize = 26;
+/// Rows: x ≤ u (7), −x ≤ −l (7), ±J_p x speed (6), ±J_p x acceleration (6),
+/// the approach stop (1).
+const M: usize = 27;
 const ROW_SPEED: usize = 14;
 const ROW_ACCEL: usize = 20;
+const ROW_STOP: usize = 26;
+/// How far past the approach stop's plane the TCP may go, m.
+const STOP_MARGIN_M: f64 = 0.005;
+/// The deceleration the approach stop plans with, m/s²: well within what
+/// the arm's joints give at a Panda's reach (the TCP's limit is 13 m/s²).
+const STOP_BRAKE_MPS2: f64 = 1.0;
 /// Half-width of an exogenous joint's displacement box, rad: an equality for
 /// the solver's purposes that keeps its interior non-empty.
 const EXOGENOUS_BAND_RAD: f64 = 1e-7;
@@ -145,6 +152,10 @@ pub struct QpIkTask<'a> {
     /// Posture target (rad); `None` leaves the null space to the damping
     /// alone (while holding the bar: no null-space motion under load).
     pub posture: Option<&'a JointVector>,
+    /// The posture task's weight (per rad) and gain (share of its error
+    /// closed per cycle) for this cycle, in place of the configured ones: a
+    /// joint-space reach along a planned path; `None` keeps the settings'.
+    pub posture_override: Option<(f64, f64)>,
     /// Last cycle's displacement (rad), for the acceleration limits.
     pub previous: &'a JointVector,
     /// Failed joints' measured displacement per cycle (rad); `None` for a
@@ -154,6 +165,12 @@ pub struct QpIkTask<'a> {
     /// error about the bar (rad) the grasp was taken at, to be kept; `None`
     /// leaves both free within their bands.
     pub held_free_axes: Option<[f64; 2]>,
+    /// A plane the TCP must not pass by more than a few millimetres: a
+    /// point on it and its normal, pointing to the forbidden side (base
+    /// frame, m). The grasp point and the direction into the cabinet: the
+    /// hand never pushes past the bar toward the front panel, however the
+    /// weighted tasks trade position for orientation near a joint limit.
+    pub approach_stop: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl DifferentialIkQp {
@@ -210,8 +227,8 @@ fn p_index(row: usize, col: usize) -> usize {
     col * (col + 1) / 2 + row
 }
 
-/// Nonzeros of A per column: +I, −I, then the 12 Cartesian rows.
-const A_COL_NNZ: usize = 14;
+/// Nonzeros of A per column: +I, −I, then the 13 Cartesian rows.
+const A_COL_NNZ: usize = 15;
 
 impl DifferentialIkQp {
     /// A QP for joints with `limits` (arm order) and the Cartesian `cartesian`
@@ -360,10 +377,10 @@ impl DifferentialIkQp {
         }
         let h = jg.transpose() * wj;
         let g = -(wj.transpose() * e);
-        let posture_weight = if task.posture.is_some() {
-            self.cfg.posture_weight
-        } else {
-            0.0
+        let (posture_weight, posture_gain) = match (task.posture, task.posture_override) {
+            (None, _) => (0.0, 0.0),
+            (Some(_), Some(wg)) => wg,
+            (Some(_), None) => (self.cfg.posture_weight, self.cfg.posture_gain),
         };
         let reg = posture_weight + self.cfg.damping;
         for c in 0..N {
@@ -372,7 +389,7 @@ impl DifferentialIkQp {
             }
             let x_post = task
                 .posture
-                .map_or(0.0, |p| self.cfg.posture_gain * (p[c] - task.q[c]));
+                .map_or(0.0, |p| posture_gain * (p[c] - task.q[c]));
             self.q[c] = g[c] - posture_weight * x_post;
         }
         // Joint boxes.
@@ -418,7 +435,18 @@ impl DifferentialIkQp {
                 col[6 + k] = jp[(k, c)];
                 col[9 + k] = -jp[(k, c)];
             }
+            col[12] = task
+                .approach_stop
+                .map_or(0.0, |(_, n)| n.dot(&jp.column(c)));
         }
+        // Toward the plane no faster than the hand can still stop before it
+        // at STOP_BRAKE_MPS2 (v ≤ √(2 a d)), as the joint rows do at their
+        // limits: a one-cycle QP otherwise arrives at full speed and the
+        // acceleration limits carry it past.
+        self.b[ROW_STOP] = task.approach_stop.map_or(UNBOUNDED_M, |(point, n)| {
+            let d = (n.dot(&(point - pose.translation.vector)) + STOP_MARGIN_M).max(0.0);
+            d.min((2.0 * STOP_BRAKE_MPS2 * d).sqrt() * self.dt)
+        });
         for k in 0..3 {
             self.b[ROW_SPEED + k] = self.cartesian_step;
             self.b[ROW_SPEED + 3 + k] = self.cartesian_step;
@@ -429,12 +457,17 @@ impl DifferentialIkQp {
         let mut solved = self.run();
         if !solved {
             // A fault's own motion can leave no displacement within the TCP's
-            // limits: keep the joint limits, drop the Cartesian rows.
-            for r in ROW_SPEED..M {
+            // limits: keep the joint limits and the approach stop, drop the
+            // TCP's speed and acceleration rows; then the stop too.
+            for r in ROW_SPEED..ROW_STOP {
                 self.b[r] = UNBOUNDED_M;
             }
             cartesian_dropped = true;
             solved = self.run();
+            if !solved {
+                self.b[ROW_STOP] = UNBOUNDED_M;
+                solved = self.run();
+            }
         }
         let mut x = JointVector::zeros();
         if solved {
@@ -478,7 +511,7 @@ impl DifferentialIkQp {
 }
 
 /// The part of `e` outside [−band, band].
-fn dead_band(e: f64, band: f64) -> f64 {
+pub(super) fn dead_band(e: f64, band: f64) -> f64 {
     e - e.clamp(-band, band)
 }
 
@@ -530,6 +563,8 @@ mod tests {
                     previous: &prev,
                     exogenous: &[None; 7],
                     held_free_axes: None,
+                    posture_override: None,
+                    approach_stop: None,
                 },
             );
             assert!(qp.info().solved);
@@ -548,6 +583,50 @@ mod tests {
         // Along the bar (grasp x) the hand may rest anywhere within the slack.
         assert!(ep.x.abs() <= qp.cfg.bar_slack_m + 1e-3, "{ep}");
         assert!(ep.y.abs() < 2e-3 && ep.z.abs() < 2e-3, "{ep}");
+    }
+
+    #[test]
+    fn the_hand_stops_at_the_approach_stop_however_far_past_it_the_target_lies() {
+        // The bug: a one-cycle QP tracking a target beyond the bar arrived
+        // at full speed, and its acceleration limits carried the hand 3.7 cm
+        // past the bar into the front panel (a cartesian_reflex).
+        let (mut qp, kin) = qp();
+        let q0 = ready();
+        let start = kin.forward(&q0);
+        let frame = start.rotation;
+        let into = frame * Vector3::z();
+        // The stop 8 cm ahead of the hand, the target 20 cm ahead.
+        let stop = start.translation.vector + into * 0.08;
+        let target = Isometry3::from_parts(
+            (start.translation.vector + into * 0.2).into(),
+            start.rotation,
+        );
+        let mut q = q0;
+        let mut prev = JointVector::zeros();
+        let mut deepest = f64::NEG_INFINITY;
+        for _ in 0..240 {
+            let x = qp.solve(
+                &kin,
+                &QpIkTask {
+                    q: &q,
+                    target: &target,
+                    grasp_frame: &frame,
+                    posture: None,
+                    previous: &prev,
+                    exogenous: &[None; 7],
+                    held_free_axes: None,
+                    posture_override: None,
+                    approach_stop: Some((stop, into)),
+                },
+            );
+            assert!(qp.info().solved && !qp.info().cartesian_dropped);
+            q += x;
+            prev = x;
+            deepest = deepest.max(into.dot(&(kin.forward(&q).translation.vector - stop)));
+        }
+        assert!(deepest <= STOP_MARGIN_M + 1e-6, "{deepest} m past the stop");
+        // And it got there: within the margin, not held back far before it.
+        assert!(deepest > -0.01, "stopped {deepest} m short");
     }
 
     fn rg_err(frame: &UnitQuaternion<f64>, v: &Vector3<f64>) -> Vector3<f64> {
@@ -574,6 +653,8 @@ mod tests {
                 previous: &JointVector::zeros(),
                 exogenous: &exo,
                 held_free_axes: None,
+                posture_override: None,
+                approach_stop: None,
             },
         );
         assert!(qp.info().solved);
@@ -600,6 +681,8 @@ mod tests {
                 previous: &JointVector::zeros(),
                 exogenous: &[None; 7],
                 held_free_axes: None,
+                posture_override: None,
+                approach_stop: None,
             },
         );
         assert!(x[3] <= 1e-9, "{x}");

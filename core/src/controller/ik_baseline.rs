@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use nalgebra::Isometry3;
+use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::config::TaskConfig;
@@ -11,9 +11,55 @@ use crate::kinematics::{ArmKinematics, IkParams, JointVector};
 use crate::physics::NUM_JOINTS;
 
 use super::{
-    Controller, ControllerInput, DifferentialIkQp, DrawerTrajectory, FaultDetector, IkQpConfig,
-    QpIkTask,
+    search_grasp, Controller, ControllerInput, DifferentialIkQp, DrawerTrajectory, FaultDetector,
+    GraspGoal, GraspPlan, IkQpConfig, Phase, QpIkTask,
 };
+
+/// How far a failed joint may move from the angle a reach plan was made
+/// with before the QP modes plan again, rad (a stuck drive still travelling
+/// to its value; a limp joint sagging).
+const REPLAN_DRIFT_RAD: f64 = 0.05;
+/// The posture task's weight (per rad) and gain while the QP modes follow a
+/// planned joint-space reach to the pre-grasp: the hand's pose target is the
+/// same path's, so the two tasks agree and the posture picks the IK branch.
+const REACH_POSTURE: (f64, f64) = (0.3, 1.0);
+/// How near the measured hand must be to the pre-grasp and to the grasp
+/// (m, across the bar and along the approach; along the bar within the
+/// grasp set) before the QP modes' trajectory moves on.
+const PREGRASP_GATE_M: f64 = 0.01;
+const GRASP_GATE_M: f64 = 0.005;
+/// The longest the QP modes wait at those gates in one episode, s.
+const GATE_MAX_WAIT_S: f64 = 1.0;
+
+/// The grasp frame's orientation (base frame): x along the bar.
+fn grasp_frame_of(traj: &DrawerTrajectory) -> nalgebra::UnitQuaternion<f64> {
+    traj.key_poses().1.rotation
+}
+
+/// Control steps a joint must work, after its last failure, before the QP
+/// modes move it again (1 s at 60 Hz).
+const FAILED_HOLD_STEPS: u32 = 60;
+/// Trajectory restarts a QP fault-aware mode may make in one episode.
+const MAX_REACH_RESTARTS: u32 = 3;
+/// Seed of the reach planner's IK restarts: plans are deterministic.
+const REACH_PLAN_SEED: u64 = 0x5eed;
+
+/// A QP fault-aware mode's plan around its failed joints: a grasp the usable
+/// joints reach and pull from ([`search_grasp`]), and the joint-space path
+/// to its pre-grasp, from where the arm was when planned.
+#[derive(Clone, Copy, Debug)]
+struct ReachPlan {
+    /// The joints usable when planned.
+    usable: [bool; 7],
+    /// The arm when planned (rad; failed joints as measured).
+    from: JointVector,
+    /// When it was planned, s.
+    from_s: f64,
+    /// The grasp and its pre-grasp.
+    grasp: GraspPlan,
+    /// The pre-grasp configuration (rad).
+    pregrasp: JointVector,
+}
 
 /// Settings of the IK baseline (`assets/controllers/ik_baseline.yaml`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -186,6 +232,19 @@ pub struct IkBaseline {
     posture: JointVector,
     previous_step: JointVector,
     held_free_axes: Option<[f64; 2]>,
+    /// The QP fault-aware modes' reach around the failed joints, once planned.
+    reach: Option<ReachPlan>,
+    /// The failed set and the arm (rad) of the last reach search.
+    reach_attempt: Option<([bool; 7], JointVector)>,
+    /// Episode time at which the trajectory's clock started, s (moved on by
+    /// a reach restart).
+    trajectory_start_s: f64,
+    /// Reach restarts this episode.
+    reach_restarts: u32,
+    /// Time the trajectory's clock has waited at its gates this episode, s.
+    gate_waited_s: f64,
+    /// The QP modes' last control step with each joint failed.
+    last_failed_step: [Option<u32>; 7],
 }
 
 impl IkBaseline {
@@ -213,6 +272,12 @@ impl IkBaseline {
             qp,
             posture: JointVector::zeros(),
             held_free_axes: None,
+            reach: None,
+            reach_attempt: None,
+            trajectory_start_s: 0.0,
+            reach_restarts: 0,
+            gate_waited_s: 0.0,
+            last_failed_step: [None; 7],
             previous_step: JointVector::zeros(),
             max_velocity,
             detector: FaultDetector::new(cfg.detect_threshold_rad, cfg.detect_window_steps),
@@ -324,7 +389,6 @@ impl IkBaseline {
         &mut self,
         input: &ControllerInput,
         measured: &[f64; 7],
-        target: &Isometry3<f64>,
         out: &mut [f64; NUM_JOINTS],
     ) {
         let q_m = JointVector::from_column_slice(measured);
@@ -334,11 +398,24 @@ impl IkBaseline {
             cmd.copy_from_slice(reference.as_slice());
             self.detector.update(input.step, &cmd, measured);
         }
-        let usable = if self.mode == IkMode::Qp {
+        let mut usable = if self.mode == IkMode::Qp {
             [true; 7]
         } else {
             self.usable(input)
         };
+        // A joint that failed stays failed for the QP until it has worked
+        // for a while: an intermittent drive (the authors' pattern flickers
+        // step by step near its switches) would otherwise flip the plan, and
+        // the arm's branch, every cycle. The detector's verdicts already last.
+        for i in 0..7 {
+            if !usable[i] {
+                self.last_failed_step[i] = Some(input.step);
+            } else if self.last_failed_step[i]
+                .is_some_and(|s| input.step.saturating_sub(s) < FAILED_HOLD_STEPS)
+            {
+                usable[i] = false;
+            }
+        }
         let mut base = reference;
         for i in 0..7 {
             if !usable[i] {
@@ -347,11 +424,6 @@ impl IkBaseline {
         }
         let exogenous: [Option<f64>; 7] =
             std::array::from_fn(|i| (!usable[i]).then(|| input.velocity[i] * self.dt));
-        let grasp_frame = self
-            .trajectory
-            .as_ref()
-            .map(|t| t.key_poses().1.rotation)
-            .unwrap_or(target.rotation);
         // The posture keeps a failed joint's angle as the arm's new rest:
         // once the joint recovers, nothing drags it back to its start angle
         // under load.
@@ -360,14 +432,83 @@ impl IkBaseline {
                 self.posture[i] = measured[i];
             }
         }
+        // The trajectory's own clock: restarted when a fault before the
+        // grasp made the arm plan a new reach.
+        let mut t = input.time_s + self.dt - self.trajectory_start_s;
+        let reaching = self
+            .trajectory
+            .as_ref()
+            .is_some_and(|tr| matches!(tr.phase(t), Phase::ToPregrasp | Phase::Approach));
+        if self.mode != IkMode::Qp && reaching && self.update_reach(&usable, &base, t - self.dt) {
+            t = self.dt;
+        }
+        let Some(traj) = self.trajectory.as_ref() else {
+            out.copy_from_slice(input.position);
+            return;
+        };
+        // The clock waits at the pre-grasp and at the grasp until the
+        // measured hand is there: a hand that lags its reference (a reach
+        // restarted late, joints catching up) must not close its fingers,
+        // or start the approach, early.
+        let gates = [
+            (self.cfg.to_pregrasp_s, PREGRASP_GATE_M),
+            (self.cfg.to_pregrasp_s + self.cfg.approach_s, GRASP_GATE_M),
+        ];
+        for (gate_s, tolerance) in gates {
+            if t > gate_s && t - self.dt <= gate_s && self.gate_waited_s < GATE_MAX_WAIT_S {
+                let (at, _) = traj.sample(gate_s);
+                let hand = self.kin.forward(&JointVector::from_column_slice(measured));
+                let rgt = grasp_frame_of(traj)
+                    .to_rotation_matrix()
+                    .into_inner()
+                    .transpose();
+                let e = rgt * (hand.translation.vector - at.translation.vector);
+                let along = super::differential_ik_qp::dead_band(e.x, self.cfg.ik_qp.bar_slack_m);
+                if (along * along + e.y * e.y + e.z * e.z).sqrt() > tolerance {
+                    self.trajectory_start_s += self.dt;
+                    self.gate_waited_s += self.dt;
+                    t -= self.dt;
+                }
+            }
+        }
+        let phase = traj.phase(t);
         // Holding the bar (closing on it, pulling): the free axes stay where
         // the grasp took them.
-        let holding = self.trajectory.as_ref().is_some_and(|t| {
-            matches!(
-                t.phase(input.time_s + self.dt),
-                super::Phase::Close | super::Phase::Pull | super::Phase::Hold
-            )
-        });
+        let holding = matches!(phase, Phase::Close | Phase::Pull | Phase::Hold);
+        let (pose, fingers) = traj.sample(t);
+        let grasp_frame = grasp_frame_of(traj);
+        let grasp_point = traj.key_poses().1.translation.vector;
+        out[7] = fingers;
+        out[8] = fingers;
+        let target = &pose;
+        let mut reach_target = *target;
+        let mut posture_override = None;
+        if let Some(reach) = self.reach.filter(|r| r.usable == usable) {
+            if phase == Phase::ToPregrasp {
+                // The planned branch, in joint space: the hand's target is
+                // where that path puts it.
+                let span = (self.cfg.to_pregrasp_s - reach.from_s).max(self.dt);
+                let x = ((t - reach.from_s) / span).clamp(0.0, 1.0);
+                let s = x * x * (3.0 - 2.0 * x);
+                let mut path = reach.from + (reach.pregrasp - reach.from) * s;
+                for i in 0..7 {
+                    if !usable[i] {
+                        path[i] = base[i];
+                    }
+                }
+                self.posture = path;
+                reach_target = self.kin.forward(&path);
+                posture_override = Some(REACH_POSTURE);
+            } else {
+                self.posture = reach.grasp.grasp;
+                for i in 0..7 {
+                    if !usable[i] {
+                        self.posture[i] = measured[i];
+                    }
+                }
+            }
+        }
+        let target = &reach_target;
         if !holding {
             self.held_free_axes = None;
         } else if self.held_free_axes.is_none() {
@@ -389,6 +530,8 @@ impl IkBaseline {
                 previous: &self.previous_step,
                 exogenous: &exogenous,
                 held_free_axes: self.held_free_axes,
+                posture_override,
+                approach_stop: Some((grasp_point, grasp_frame * Vector3::z())),
             },
         );
         self.previous_step = x;
@@ -398,6 +541,76 @@ impl IkBaseline {
             out[i] = if usable[i] { next[i] } else { measured[i] };
         }
         self.reference = Some(next);
+    }
+}
+
+impl IkBaseline {
+    /// Plans the reach around the failed joints (QP fault-aware modes, before
+    /// the grasp): when the failed set changes, or a failed joint has moved
+    /// [`REPLAN_DRIFT_RAD`] from where the plan held it. Each plan is one
+    /// grasp-set search (tens of IK solves): an event at a fault, not a
+    /// per-cycle cost. Without a grasp to pull from, no plan: the QP follows
+    /// the Cartesian path as before.
+    ///
+    /// A plan for a new set of failed joints restarts the trajectory from
+    /// where the hand is now (at most [`MAX_REACH_RESTARTS`] times an
+    /// episode): a fault during the reach throws the hand off a path that
+    /// runs on the clock. Returns whether it restarted.
+    fn update_reach(&mut self, usable: &[bool; 7], base: &JointVector, time_s: f64) -> bool {
+        if usable.iter().all(|u| *u) {
+            self.reach = None;
+            self.reach_attempt = None;
+            return false;
+        }
+        // Against the last attempt, found or not: a search that found no
+        // grasp is not repeated every cycle.
+        let new_failures = self.reach_attempt.is_none_or(|(mask, _)| mask != *usable);
+        let drifted = self.reach_attempt.is_some_and(|(_, from)| {
+            (0..7).any(|i| !usable[i] && (from[i] - base[i]).abs() > REPLAN_DRIFT_RAD)
+        });
+        if !(new_failures || drifted) {
+            return false;
+        }
+        self.reach_attempt = Some((*usable, *base));
+        let restart = new_failures && time_s > 0.0 && self.reach_restarts < MAX_REACH_RESTARTS;
+        let mut from_s = time_s;
+        if restart {
+            self.reach_restarts += 1;
+            self.trajectory_start_s += time_s;
+            from_s = 0.0;
+            self.trajectory = Some(DrawerTrajectory::with_handle(
+                &self.task,
+                &self.cfg,
+                self.kin.forward(base),
+                self.handle_world,
+            ));
+        }
+        let Some(traj) = self.trajectory.as_ref() else {
+            return restart;
+        };
+        let (_, grasp, pulled) = traj.key_poses();
+        let search = search_grasp(
+            &self.kin,
+            &self.cfg.ik_qp,
+            base,
+            usable,
+            &GraspGoal {
+                grasp: &grasp,
+                pull: pulled.translation.vector - grasp.translation.vector,
+                pregrasp_back_m: self.cfg.pregrasp_back_m,
+            },
+            REACH_PLAN_SEED,
+        );
+        self.reach = search.plan.and_then(|g| {
+            g.pregrasp.map(|pregrasp| ReachPlan {
+                usable: *usable,
+                from: *base,
+                from_s,
+                grasp: g,
+                pregrasp,
+            })
+        });
+        restart
     }
 }
 
@@ -419,6 +632,12 @@ impl Controller for IkBaseline {
         self.reference = None;
         self.posture = q0;
         self.held_free_axes = None;
+        self.reach = None;
+        self.reach_attempt = None;
+        self.trajectory_start_s = 0.0;
+        self.reach_restarts = 0;
+        self.gate_waited_s = 0.0;
+        self.last_failed_step = [None; 7];
         self.previous_step = JointVector::zeros();
         if self.mode == IkMode::Planned && self.trajectory.is_some() {
             self.make_plan(&q0);
@@ -435,16 +654,16 @@ impl Controller for IkBaseline {
             out.copy_from_slice(&self.plan[k]);
             return;
         }
-        let (pose, fingers) = traj.sample(input.time_s + self.dt);
         let mut measured = [0.0; 7];
         measured.copy_from_slice(&input.position[..7]);
+        if self.mode.is_qp() {
+            self.update_qp(input, &measured, out);
+            return;
+        }
+        let (pose, fingers) = traj.sample(input.time_s + self.dt);
         let q_m = JointVector::from_column_slice(&measured);
         out[7] = fingers;
         out[8] = fingers;
-        if self.mode.is_qp() {
-            self.update_qp(input, &measured, &pose, out);
-            return;
-        }
         if self.mode == IkMode::ClosedLoop {
             // Resolved rate from the measured joints, never faster than a joint can move.
             let q_next = self.closed_loop(&q_m, &pose, &[true; 7]);

@@ -5,12 +5,14 @@
 
 mod differential_ik_qp;
 mod fault_detector;
+mod grasp_plan;
 mod ik_baseline;
 mod residual;
 mod trajectory;
 
 pub use differential_ik_qp::{DifferentialIkQp, IkQpConfig, QpIkTask, QpSolveInfo};
 pub use fault_detector::FaultDetector;
+pub use grasp_plan::{search_grasp, GraspGoal, GraspPlan, GraspSearch};
 pub use ik_baseline::{IkBaseline, IkBaselineConfig, IkMode};
 pub use residual::{ik_config_version, ResidualBase};
 pub use trajectory::{DrawerTrajectory, Phase};

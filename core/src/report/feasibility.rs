@@ -18,22 +18,13 @@
 //! kinematic check does not answer), a weak one still moves. They are
 //! reported as not checked.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
 use crate::config::TaskConfig;
-use crate::controller::{DrawerTrajectory, IkBaselineConfig};
+use crate::controller::{search_grasp, DrawerTrajectory, GraspGoal, IkBaselineConfig};
 use crate::error::Result;
 use crate::fault::FaultModel;
-use crate::kinematics::{ArmKinematics, IkParams, JointVector};
-
-/// Grasp samples along the bar (each side and the centre) and in roll.
-const ALONG_SAMPLES: [f64; 5] = [0.0, -0.5, 0.5, -1.0, 1.0];
-const ROLL_SAMPLES: [f64; 3] = [0.0, -1.0, 1.0];
-/// Step of the pull path, m.
-const PULL_STEP_M: f64 = 0.01;
-/// Position and orientation tolerance of a pose counted as reached (m, rad).
-const TOLERANCE: f64 = 1e-4;
+use crate::kinematics::{ArmKinematics, JointVector};
 
 /// The outcome for one start pose.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -86,7 +77,6 @@ impl FeasibilityCheck {
         let traj = DrawerTrajectory::new(&self.task, &self.ik, self.kin.forward(start))?;
         let (_, grasp, pulled) = traj.key_poses();
         let pull = pulled.translation.vector - grasp.translation.vector;
-        let pull_dir = pull.normalize();
         let mut usable = [true; 7];
         let mut q0 = *start;
         if let Some((j, angle)) = held {
@@ -96,59 +86,21 @@ impl FeasibilityCheck {
             usable[j] = false;
             q0[j] = angle.clamp(lim.lower, lim.upper);
         }
-        let params = IkParams {
-            position_tolerance_m: TOLERANCE,
-            orientation_tolerance_rad: TOLERANCE,
-            max_iterations: 4000,
-            timeout: None,
+        let search = search_grasp(
+            &self.kin,
+            &self.ik.ik_qp,
+            &q0,
+            &usable,
+            &GraspGoal {
+                grasp: &grasp,
+                pull,
+                pregrasp_back_m: self.ik.pregrasp_back_m,
+            },
             seed,
-            ..IkParams::default()
-        };
-        let follow = IkParams {
-            random_restarts: false,
-            max_iterations: 200,
-            ..params.clone()
-        };
-        let qp = &self.ik.ik_qp;
-        let mut any_grasp = false;
-        for &a in &ALONG_SAMPLES {
-            for &r in &ROLL_SAMPLES {
-                let offset = Isometry3::from_parts(
-                    Translation3::new(a * qp.bar_slack_m, 0.0, 0.0),
-                    UnitQuaternion::from_axis_angle(
-                        &Vector3::x_axis(),
-                        r * qp.bar_rotation_tolerance_rad,
-                    ),
-                );
-                let target = grasp * offset;
-                let sol = self.kin.solve_masked(&q0, &target, &params, &usable);
-                if !sol.converged {
-                    continue;
-                }
-                any_grasp = true;
-                let mut q = sol.q;
-                let steps = (pull.norm() / PULL_STEP_M).ceil() as usize;
-                let pulled_out = (1..=steps).all(|k| {
-                    let d = (k as f64 * PULL_STEP_M).min(pull.norm());
-                    let t = Isometry3::from_parts(
-                        Translation3::from(target.translation.vector + pull_dir * d),
-                        target.rotation,
-                    );
-                    let s = self.kin.solve_masked(&q, &t, &follow, &usable);
-                    q = s.q;
-                    s.converged
-                });
-                if pulled_out {
-                    return Ok(Feasibility {
-                        grasp: true,
-                        pull: true,
-                    });
-                }
-            }
-        }
+        );
         Ok(Feasibility {
-            grasp: any_grasp,
-            pull: false,
+            grasp: search.grasp_reachable,
+            pull: search.plan.is_some(),
         })
     }
 }
