@@ -39,6 +39,9 @@ fn grasp_frame_of(traj: &DrawerTrajectory) -> nalgebra::UnitQuaternion<f64> {
 /// Control steps a joint must work, after its last failure, before the QP
 /// modes move it again (1 s at 60 Hz).
 const FAILED_HOLD_STEPS: u32 = 60;
+/// Speed below which a failed joint counts as at rest, rad/s: the QP
+/// fault-aware modes plan their reach only then.
+const FAILED_SETTLED_RAD_S: f64 = 0.2;
 /// Trajectory restarts a QP fault-aware mode may make in one episode.
 const MAX_REACH_RESTARTS: u32 = 3;
 /// Seed of the reach planner's IK restarts: plans are deterministic.
@@ -439,7 +442,12 @@ impl IkBaseline {
             .trajectory
             .as_ref()
             .is_some_and(|tr| matches!(tr.phase(t), Phase::ToPregrasp | Phase::Approach));
-        if self.mode != IkMode::Qp && reaching && self.update_reach(&usable, &base, t - self.dt) {
+        let failed_moving =
+            (0..7).any(|i| !usable[i] && input.velocity[i].abs() > FAILED_SETTLED_RAD_S);
+        if self.mode != IkMode::Qp
+            && reaching
+            && self.update_reach(&usable, &base, failed_moving, t - self.dt)
+        {
             t = self.dt;
         }
         let Some(traj) = self.trajectory.as_ref() else {
@@ -556,11 +564,32 @@ impl IkBaseline {
     /// where the hand is now (at most [`MAX_REACH_RESTARTS`] times an
     /// episode): a fault during the reach throws the hand off a path that
     /// runs on the clock. Returns whether it restarted.
-    fn update_reach(&mut self, usable: &[bool; 7], base: &JointVector, time_s: f64) -> bool {
+    fn update_reach(
+        &mut self,
+        usable: &[bool; 7],
+        base: &JointVector,
+        failed_moving: bool,
+        time_s: f64,
+    ) -> bool {
         if usable.iter().all(|u| *u) {
             self.reach = None;
             self.reach_attempt = None;
             return false;
+        }
+        if failed_moving {
+            // A stuck drive still travelling (or a joint still sagging)
+            // moves the hand whatever the others do: hold where the hand is,
+            // and plan once the failed joint has come to rest.
+            self.reach = None;
+            self.reach_attempt = None;
+            self.trajectory_start_s += time_s;
+            self.trajectory = Some(DrawerTrajectory::with_handle(
+                &self.task,
+                &self.cfg,
+                self.kin.forward(base),
+                self.handle_world,
+            ));
+            return true;
         }
         // Against the last attempt, found or not: a search that found no
         // grasp is not repeated every cycle.

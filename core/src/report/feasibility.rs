@@ -4,14 +4,16 @@
 //!
 //! For one start pose, a failed joint held where its fault holds it
 //! (`stuck_at: v` at v, clamped into the joint's range as the driver clamps
-//! it; `locked` at its start angle), the check:
-//! 1. samples the grasp set — the bar's centre ± `bar_slack_m` along the bar
-//!    and rolls within ± `bar_rotation_tolerance_rad` about it (the QP IK's
-//!    free axes, `assets/controllers/ik_baseline.yaml`) — and solves each
+//! it; `locked` at its start angle), the check is the grasp-set search the
+//! QP IK's fault-aware modes plan their reach with
+//! ([`crate::controller::search_grasp`]):
+//! 1. it samples the grasp set — the bar's centre ± `bar_slack_m` along the
+//!    bar and rolls within ± `bar_rotation_tolerance_rad` about it (the QP
+//!    IK's free axes, `assets/controllers/ik_baseline.yaml`) — and solves each
 //!    grasp pose for the other six joints (restarts from seeded random
 //!    configurations, no wall-clock timeout: deterministic);
-//! 2. from each grasp found, follows the pull `pull_m` along the drawer's axis
-//!    in 1 cm steps, each solved from the last, within the joint limits.
+//! 2. from each grasp found, it follows the pull `pull_m` along the drawer's
+//!    axis in 1 cm steps, each solved from the last, within the joint limits.
 //!
 //! `limp` and `weak` joints are not held at an angle: a limp one must be held
 //! by the others against gravity and the drawer (a statics question this
