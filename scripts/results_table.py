@@ -3,7 +3,6 @@
     python3 scripts/results_table.py results/eval_policy_default.json results/eval_ik*.json
     python3 scripts/results_table.py --motion results/eval_ik-fault-aware.json
     python3 scripts/results_table.py --report results/report.json
-    python3 scripts/results_table.py --report results/report.json results/report_default_policy.json
 
 With `--report`: the same table from `ftc report --out` JSON, over its headline cells (no fault and
 the paper's fault on panda_joint3 under each schedule), every controller of the report.

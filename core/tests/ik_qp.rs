@@ -116,7 +116,7 @@ fn the_oracle_qp_opens_the_drawer_by_grasping_with_the_papers_fault_on_most_star
             run_episode(&mut env, &mut c, true).success_strict()
         })
         .count();
-    // `ftc eval` measures 98-100 % on this row (84 % before the reach was
+    // `ftc eval` measures 100 % on this row (84 % before the reach was
     // planned around the failed joint); the pseudo-inverse oracle 34 %.
     assert!(strict >= 10, "{strict} of {n} strict successes");
 }
@@ -146,9 +146,9 @@ fn a_fault_during_the_reach_restarts_it_from_where_the_hand_is() {
     // A stuck drive striking mid-reach throws the hand tens of centimetres
     // off a path that runs on the clock; without a restart the oracle QP
     // closed its fingers in the air (15 % strict on `fault_mid_motion`).
-    // `ftc eval` now measures 86-87 %.
+    // `ftc eval` now measures 92 %.
     let strict = strict_successes("fault_mid_motion", IkMode::QpFaultAwareOracle, 13, 10);
-    assert!(strict >= 6, "{strict} of 10 strict successes");
+    assert!(strict >= 7, "{strict} of 10 strict successes");
 }
 
 #[test]
@@ -157,7 +157,28 @@ fn an_intermittent_drive_does_not_flip_the_reach_every_cycle() {
     // switches; read as it came, the failed set (and the IK branch the QP
     // planned for it) flipped every cycle, and the hand lagged its path:
     // 60-63 % strict. A joint that failed now stays failed for the QP until
-    // it has worked for a second: `ftc eval` measures 99-100 %.
+    // it has worked for a second: `ftc eval` measures 100 %.
     let strict = strict_successes("intermittent", IkMode::QpFaultAwareOracle, 14, 12);
     assert!(strict >= 10, "{strict} of 12 strict successes");
+}
+
+#[test]
+fn a_stuck_drive_still_travelling_is_waited_for_before_the_reach_is_planned() {
+    // panda_joint5 stuck at 0 travels about 2 rad from its start angle. The
+    // reach was planned again every 0.05 rad of that travel and ran out of
+    // time (30 % strict on this cell); the hand now holds until the joint is
+    // at rest, then plans once. `ftc eval` measures 100 %.
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let mut scenario = Scenario::load_named("intermittent", &names).unwrap();
+    scenario.faults[0].joint = "panda_joint5".into();
+    env.set_fault_plan(FaultPlan::Scenario(scenario));
+    let mut c = controller(&env, IkMode::QpFaultAwareOracle);
+    let strict = (0..10)
+        .filter(|&i| {
+            env.reset(derive_seed(15, i));
+            run_episode(&mut env, &mut c, true).success_strict()
+        })
+        .count();
+    assert!(strict >= 8, "{strict} of 10 strict successes");
 }

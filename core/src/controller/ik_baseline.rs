@@ -410,13 +410,11 @@ impl IkBaseline {
         // for a while: an intermittent drive (the authors' pattern flickers
         // step by step near its switches) would otherwise flip the plan, and
         // the arm's branch, every cycle. The detector's verdicts already last.
-        for i in 0..7 {
-            if !usable[i] {
-                self.last_failed_step[i] = Some(input.step);
-            } else if self.last_failed_step[i]
-                .is_some_and(|s| input.step.saturating_sub(s) < FAILED_HOLD_STEPS)
-            {
-                usable[i] = false;
+        for (ok, last) in usable.iter_mut().zip(&mut self.last_failed_step) {
+            if !*ok {
+                *last = Some(input.step);
+            } else if last.is_some_and(|s| input.step.saturating_sub(s) < FAILED_HOLD_STEPS) {
+                *ok = false;
             }
         }
         let mut base = reference;
