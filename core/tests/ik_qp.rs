@@ -12,6 +12,7 @@ use ftc_core::controller::{
 use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::fault::{derive_seed, Scenario};
 use ftc_core::physics::NUM_JOINTS;
+use ftc_core::report::retarget;
 
 fn env_with(scenario: &str) -> DrawerEnv {
     let mut env = DrawerEnv::shipped().unwrap();
@@ -121,8 +122,13 @@ fn the_oracle_qp_opens_the_drawer_by_grasping_with_the_papers_fault_on_most_star
     assert!(strict >= 10, "{strict} of {n} strict successes");
 }
 
-fn strict_successes(scenario: &str, mode: IkMode, seed: u64, n: u64) -> usize {
-    let mut env = env_with(scenario);
+/// Strict successes of `mode` over `n` episodes of `scenario` (its faults
+/// moved to `joint` when given), start poses from `seed`.
+fn strict_successes(scenario: &str, joint: Option<&str>, mode: IkMode, seed: u64, n: u64) -> usize {
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let loaded = Scenario::load_named(scenario, &names).unwrap();
+    env.set_fault_plan(FaultPlan::Scenario(retarget(&loaded, joint, None)));
     let mut c = controller(&env, mode);
     (0..n)
         .filter(|&i| {
@@ -137,7 +143,7 @@ fn the_qp_with_its_own_detector_plans_around_the_stuck_joint_it_found() {
     // Before the reach was planned around the detected joint, the detector
     // named it while the hand followed the Cartesian path into a joint
     // limit: 39 % on this row. `ftc eval` now measures 100 %.
-    let strict = strict_successes("permanent", IkMode::QpFaultAware, 12, 12);
+    let strict = strict_successes("permanent", None, IkMode::QpFaultAware, 12, 12);
     assert!(strict >= 10, "{strict} of 12 strict successes");
 }
 
@@ -147,7 +153,7 @@ fn a_fault_during_the_reach_restarts_it_from_where_the_hand_is() {
     // off a path that runs on the clock; without a restart the oracle QP
     // closed its fingers in the air (15 % strict on `fault_mid_motion`).
     // `ftc eval` now measures 92 %.
-    let strict = strict_successes("fault_mid_motion", IkMode::QpFaultAwareOracle, 13, 10);
+    let strict = strict_successes("fault_mid_motion", None, IkMode::QpFaultAwareOracle, 13, 10);
     assert!(strict >= 7, "{strict} of 10 strict successes");
 }
 
@@ -158,7 +164,7 @@ fn an_intermittent_drive_does_not_flip_the_reach_every_cycle() {
     // planned for it) flipped every cycle, and the hand lagged its path:
     // 60-63 % strict. A joint that failed now stays failed for the QP until
     // it has worked for a second: `ftc eval` measures 100 %.
-    let strict = strict_successes("intermittent", IkMode::QpFaultAwareOracle, 14, 12);
+    let strict = strict_successes("intermittent", None, IkMode::QpFaultAwareOracle, 14, 12);
     assert!(strict >= 10, "{strict} of 12 strict successes");
 }
 
@@ -168,17 +174,12 @@ fn a_stuck_drive_still_travelling_is_waited_for_before_the_reach_is_planned() {
     // reach was planned again every 0.05 rad of that travel and ran out of
     // time (30 % strict on this cell); the hand now holds until the joint is
     // at rest, then plans once. `ftc eval` measures 100 %.
-    let mut env = DrawerEnv::shipped().unwrap();
-    let names = env.config().joint_names();
-    let mut scenario = Scenario::load_named("intermittent", &names).unwrap();
-    scenario.faults[0].joint = "panda_joint5".into();
-    env.set_fault_plan(FaultPlan::Scenario(scenario));
-    let mut c = controller(&env, IkMode::QpFaultAwareOracle);
-    let strict = (0..10)
-        .filter(|&i| {
-            env.reset(derive_seed(15, i));
-            run_episode(&mut env, &mut c, true).success_strict()
-        })
-        .count();
+    let strict = strict_successes(
+        "intermittent",
+        Some("panda_joint5"),
+        IkMode::QpFaultAwareOracle,
+        15,
+        10,
+    );
     assert!(strict >= 8, "{strict} of 10 strict successes");
 }
