@@ -31,11 +31,6 @@ const GRASP_GATE_M: f64 = 0.005;
 /// The longest the QP modes wait at those gates in one episode, s.
 const GATE_MAX_WAIT_S: f64 = 1.0;
 
-/// The grasp frame's orientation (base frame): x along the bar.
-fn grasp_frame_of(traj: &DrawerTrajectory) -> nalgebra::UnitQuaternion<f64> {
-    traj.key_poses().1.rotation
-}
-
 /// Control steps a joint must work, after its last failure, before the QP
 /// modes move it again (1 s at 60 Hz).
 const FAILED_HOLD_STEPS: u32 = 60;
@@ -46,6 +41,11 @@ const FAILED_SETTLED_RAD_S: f64 = 0.2;
 const MAX_REACH_RESTARTS: u32 = 3;
 /// Seed of the reach planner's IK restarts: plans are deterministic.
 const REACH_PLAN_SEED: u64 = 0x5eed;
+
+/// The grasp frame's orientation (base frame): x along the bar.
+fn grasp_frame_of(traj: &DrawerTrajectory) -> nalgebra::UnitQuaternion<f64> {
+    traj.key_poses().1.rotation
+}
 
 /// A QP fault-aware mode's plan around its failed joints: a grasp the usable
 /// joints reach and pull from ([`search_grasp`]), and the joint-space path
@@ -481,13 +481,11 @@ impl IkBaseline {
         // Holding the bar (closing on it, pulling): the free axes stay where
         // the grasp took them.
         let holding = matches!(phase, Phase::Close | Phase::Pull | Phase::Hold);
-        let (pose, fingers) = traj.sample(t);
+        let (mut target, fingers) = traj.sample(t);
         let grasp_frame = grasp_frame_of(traj);
         let grasp_point = traj.key_poses().1.translation.vector;
         out[7] = fingers;
         out[8] = fingers;
-        let target = &pose;
-        let mut reach_target = *target;
         let mut posture_override = None;
         if let Some(reach) = self.reach.filter(|r| r.usable == usable) {
             if phase == Phase::ToPregrasp {
@@ -503,7 +501,7 @@ impl IkBaseline {
                     }
                 }
                 self.posture = path;
-                reach_target = self.kin.forward(&path);
+                target = self.kin.forward(&path);
                 posture_override = Some(REACH_POSTURE);
             } else {
                 self.posture = reach.grasp.grasp;
@@ -514,14 +512,13 @@ impl IkBaseline {
                 }
             }
         }
-        let target = &reach_target;
         if !holding {
             self.held_free_axes = None;
         } else if self.held_free_axes.is_none() {
             self.held_free_axes = Some(DifferentialIkQp::free_axes_error(
                 &self.kin,
                 &base,
-                target,
+                &target,
                 &grasp_frame,
             ));
         }
@@ -530,7 +527,7 @@ impl IkBaseline {
             &self.kin,
             &QpIkTask {
                 q: &base,
-                target,
+                target: &target,
                 grasp_frame: &grasp_frame,
                 posture: Some(&self.posture),
                 previous: &self.previous_step,
@@ -558,10 +555,13 @@ impl IkBaseline {
     /// per-cycle cost. Without a grasp to pull from, no plan: the QP follows
     /// the Cartesian path as before.
     ///
-    /// A plan for a new set of failed joints restarts the trajectory from
-    /// where the hand is now (at most [`MAX_REACH_RESTARTS`] times an
-    /// episode): a fault during the reach throws the hand off a path that
-    /// runs on the clock. Returns whether it restarted.
+    /// While a failed joint still moves faster than [`FAILED_SETTLED_RAD_S`]
+    /// (`failed_moving`), nothing is planned and the trajectory restarts
+    /// every cycle from the hand: it holds where it is. A plan for a new set
+    /// of failed joints restarts the trajectory from where the hand is then
+    /// (at most [`MAX_REACH_RESTARTS`] times an episode): a fault during the
+    /// reach throws the hand off a path that runs on the clock. Returns
+    /// whether it restarted.
     fn update_reach(
         &mut self,
         usable: &[bool; 7],
@@ -580,13 +580,7 @@ impl IkBaseline {
             // and plan once the failed joint has come to rest.
             self.reach = None;
             self.reach_attempt = None;
-            self.trajectory_start_s += time_s;
-            self.trajectory = Some(DrawerTrajectory::with_handle(
-                &self.task,
-                &self.cfg,
-                self.kin.forward(base),
-                self.handle_world,
-            ));
+            self.restart_trajectory(base, time_s);
             return true;
         }
         // Against the last attempt, found or not: a search that found no
@@ -603,14 +597,8 @@ impl IkBaseline {
         let mut from_s = time_s;
         if restart {
             self.reach_restarts += 1;
-            self.trajectory_start_s += time_s;
             from_s = 0.0;
-            self.trajectory = Some(DrawerTrajectory::with_handle(
-                &self.task,
-                &self.cfg,
-                self.kin.forward(base),
-                self.handle_world,
-            ));
+            self.restart_trajectory(base, time_s);
         }
         let Some(traj) = self.trajectory.as_ref() else {
             return restart;
@@ -638,6 +626,18 @@ impl IkBaseline {
             })
         });
         restart
+    }
+
+    /// Starts the drawer trajectory again from the hand at `base` (rad),
+    /// `time_s` (s) into the current one: no file read, no allocation.
+    fn restart_trajectory(&mut self, base: &JointVector, time_s: f64) {
+        self.trajectory_start_s += time_s;
+        self.trajectory = Some(DrawerTrajectory::with_handle(
+            &self.task,
+            &self.cfg,
+            self.kin.forward(base),
+            self.handle_world,
+        ));
     }
 }
 
