@@ -72,15 +72,17 @@ enum Command {
     /// oracle fault-aware IK; writes <out>.md, <out>.csv, <out>.json.
     Report(report::ReportArgs),
     /// The per-cell feasibility bound: from each start pose, with the failed
-    /// joint held where its fault holds it, can the other six joints grasp
-    /// the bar (anywhere in the grasp set) and pull it out? The ceiling any
-    /// controller can reach in that cell (IK, offline, full fault knowledge).
+    /// joint held where its fault holds it (limp: at rest under gravity at
+    /// the grasp, held by the bar within the grip during the pull), can the
+    /// other six joints grasp the bar (anywhere in the grasp set) and pull
+    /// it out? The ceiling any controller can reach in that cell (IK and
+    /// statics, offline, full fault knowledge).
     Feasibility {
         /// `all` (the seven arm joints) or a comma-separated list.
         #[arg(long, default_value = "all")]
         joints: String,
-        /// Comma-separated fault models: paper | locked | stuck_at:V (limp and
-        /// weak hold no angle and are reported as not checked).
+        /// Comma-separated fault models: paper | locked | limp | stuck_at:V
+        /// (weak still moves and is reported as not checked).
         #[arg(long, default_value = "paper,locked")]
         models: String,
         /// Start poses per cell (those of the evaluation's episodes 0..n).

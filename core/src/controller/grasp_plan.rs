@@ -85,61 +85,88 @@ pub fn search_grasp(
         max_iterations: 200,
         ..params.clone()
     };
-    let pull_len = goal.pull.norm();
-    let pull_dir = goal.pull / pull_len.max(f64::EPSILON);
     let mut grasp_reachable = false;
-    for &a in &ALONG_SAMPLES {
-        for &r in &ROLL_SAMPLES {
-            let offset = Isometry3::from_parts(
-                Translation3::new(a * qp.bar_slack_m, 0.0, 0.0),
-                UnitQuaternion::from_axis_angle(
-                    &Vector3::x_axis(),
-                    r * qp.bar_rotation_tolerance_rad,
-                ),
-            );
-            let pose = goal.grasp * offset;
-            let sol = kin.solve_masked(q0, &pose, &params, usable);
-            if !sol.converged {
-                continue;
-            }
-            grasp_reachable = true;
-            let mut q = sol.q;
-            let steps = (pull_len / PULL_STEP_M).ceil() as usize;
-            let pulled_out = (1..=steps).all(|k| {
-                let d = (k as f64 * PULL_STEP_M).min(pull_len);
-                let t = Isometry3::from_parts(
-                    Translation3::from(pose.translation.vector + pull_dir * d),
-                    pose.rotation,
-                );
-                let s = kin.solve_masked(&q, &t, &follow, usable);
-                q = s.q;
-                s.converged
-            });
-            if !pulled_out {
-                continue;
-            }
-            // Back along the bar's approach axis (the trajectory's), not the
-            // rolled one: the approach then starts where this path ends.
-            let into_cabinet = goal.grasp.rotation * Vector3::z();
-            let pre_pose = Isometry3::from_parts(
-                Translation3::from(pose.translation.vector - into_cabinet * goal.pregrasp_back_m),
-                pose.rotation,
-            );
-            let pre = kin.solve_masked(&sol.q, &pre_pose, &follow, usable);
-            return GraspSearch {
-                grasp_reachable,
-                plan: Some(GraspPlan {
-                    grasp: sol.q,
-                    pregrasp: pre.converged.then_some(pre.q),
-                    pose,
-                }),
-            };
+    for pose in grasp_set_samples(goal.grasp, qp) {
+        let sol = kin.solve_masked(q0, &pose, &params, usable);
+        if !sol.converged {
+            continue;
         }
+        grasp_reachable = true;
+        let mut q = sol.q;
+        let pulled_out = pull_path(&pose, goal.pull).all(|(_, t)| {
+            let s = kin.solve_masked(&q, &t, &follow, usable);
+            q = s.q;
+            s.converged
+        });
+        if !pulled_out {
+            continue;
+        }
+        let pre = kin.solve_masked(&sol.q, &pregrasp_pose(&pose, goal), &follow, usable);
+        return GraspSearch {
+            grasp_reachable,
+            plan: Some(GraspPlan {
+                grasp: sol.q,
+                pregrasp: pre.converged.then_some(pre.q),
+                pose,
+            }),
+        };
     }
     GraspSearch {
         grasp_reachable,
         plan: None,
     }
+}
+
+/// The grasp set's samples for the bar's grasp pose `grasp` (base frame),
+/// in the order they are tried: the centre first, then along the bar and in
+/// roll within the QP IK's free axes.
+pub(crate) fn grasp_set_samples(
+    grasp: &Isometry3<f64>,
+    qp: &IkQpConfig,
+) -> impl Iterator<Item = Isometry3<f64>> {
+    let grasp = *grasp;
+    let (slack_m, roll_rad) = (qp.bar_slack_m, qp.bar_rotation_tolerance_rad);
+    ALONG_SAMPLES.iter().flat_map(move |&a| {
+        ROLL_SAMPLES.iter().map(move |&r| {
+            grasp
+                * Isometry3::from_parts(
+                    Translation3::new(a * slack_m, 0.0, 0.0),
+                    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r * roll_rad),
+                )
+        })
+    })
+}
+
+/// The hand's poses along the pull `pull` (m, base frame) from the grasp
+/// pose `pose`, every 1 cm and the end, orientation kept, each with the
+/// distance pulled (m).
+pub(crate) fn pull_path(
+    pose: &Isometry3<f64>,
+    pull: Vector3<f64>,
+) -> impl Iterator<Item = (f64, Isometry3<f64>)> {
+    let pose = *pose;
+    let pull_len = pull.norm();
+    let pull_dir = pull / pull_len.max(f64::EPSILON);
+    let steps = (pull_len / PULL_STEP_M).ceil() as usize;
+    (1..=steps).map(move |k| {
+        let d = (k as f64 * PULL_STEP_M).min(pull_len);
+        let at = Isometry3::from_parts(
+            Translation3::from(pose.translation.vector + pull_dir * d),
+            pose.rotation,
+        );
+        (d, at)
+    })
+}
+
+/// The pre-grasp in front of the grasp pose `pose`: back along the bar's
+/// approach axis (the trajectory's), not the rolled one, so the approach
+/// starts where this path ends.
+fn pregrasp_pose(pose: &Isometry3<f64>, goal: &GraspGoal) -> Isometry3<f64> {
+    let into_cabinet = goal.grasp.rotation * Vector3::z();
+    Isometry3::from_parts(
+        Translation3::from(pose.translation.vector - into_cabinet * goal.pregrasp_back_m),
+        pose.rotation,
+    )
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ mod trajectory;
 
 pub use differential_ik_qp::{DifferentialIkQp, IkQpConfig, QpIkTask, QpSolveInfo};
 pub use fault_detector::FaultDetector;
+pub(crate) use grasp_plan::{grasp_set_samples, pull_path};
 pub use grasp_plan::{search_grasp, GraspGoal, GraspPlan, GraspSearch};
 pub use ik_baseline::{IkBaseline, IkBaselineConfig, IkMode};
 pub use residual::{ik_config_version, ResidualBase};

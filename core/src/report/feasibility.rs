@@ -15,10 +15,10 @@
 //! 2. from each grasp found, it follows the pull `pull_m` along the drawer's
 //!    axis in 1 cm steps, each solved from the last, within the joint limits.
 //!
-//! `limp` and `weak` joints are not held at an angle: a limp one must be held
-//! by the others against gravity and the drawer (a statics question this
-//! kinematic check does not answer), a weak one still moves. They are
-//! reported as not checked.
+//! A `limp` joint is held at no angle: its check is one of statics
+//! ([`super::limp_statics`]): a grasp where gravity leaves the joint at
+//! rest, then a pull in which the bar's reaction, within the grip, holds it.
+//! A `weak` joint still moves; it is reported as not checked.
 
 use serde::Serialize;
 
@@ -27,6 +27,8 @@ use crate::controller::{search_grasp, DrawerTrajectory, GraspGoal, IkBaselineCon
 use crate::error::Result;
 use crate::fault::FaultModel;
 use crate::kinematics::{ArmKinematics, JointVector};
+
+use super::limp_statics::LimpStatics;
 
 /// The outcome for one start pose.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -52,6 +54,7 @@ pub struct FeasibilityCheck {
     kin: ArmKinematics,
     task: TaskConfig,
     ik: IkBaselineConfig,
+    limp: LimpStatics,
 }
 
 impl FeasibilityCheck {
@@ -64,7 +67,24 @@ impl FeasibilityCheck {
             kin,
             task: task.clone(),
             ik: ik.clone(),
+            limp: LimpStatics::new(task)?,
         })
+    }
+
+    /// Whether, from `start` (rad) with joint `j` limp from the start, the
+    /// arm can grasp the bar and pull it out (the statics check of
+    /// [`super::limp_statics`]). `seed` seeds the IK restarts.
+    pub fn check_limp(&self, start: &JointVector, j: usize, seed: u64) -> Result<Feasibility> {
+        let traj = DrawerTrajectory::new(&self.task, &self.ik, self.kin.forward(start))?;
+        let (_, grasp, pulled) = traj.key_poses();
+        let goal = GraspGoal {
+            grasp: &grasp,
+            pull: pulled.translation.vector - grasp.translation.vector,
+            pregrasp_back_m: self.ik.pregrasp_back_m,
+        };
+        Ok(self
+            .limp
+            .check(&self.kin, &self.ik.ik_qp, start, j, &goal, seed))
     }
 
     /// Whether, from `start` (rad) with joint `held.0` held at `held.1` (rad;
@@ -114,7 +134,7 @@ pub struct FeasibilityCell {
     pub joint: String,
     /// The fault model's name (`paper`, `locked`, `stuck_at:0.3`, ...).
     pub model: String,
-    /// Whether the model holds the joint at an angle (limp and weak are not checked).
+    /// Whether the model was checked (every model but weak).
     pub checked: bool,
     /// Start poses checked (those of the evaluation's episodes 0..n).
     pub starts: usize,
@@ -159,14 +179,15 @@ pub fn feasibility_table(
             }
         })?;
         for m in models {
-            let checked = held_angle(&m.model, 0.0).is_some();
+            let limp = m.model == FaultModel::Limp;
+            let checked = limp || held_angle(&m.model, 0.0).is_some();
             let outcomes: Vec<Feasibility> = if checked {
                 poses
                     .par_iter()
                     .enumerate()
-                    .map(|(i, q)| {
-                        let angle = held_angle(&m.model, q[j]).expect("checked");
-                        check.check(q, Some((j, angle)), i as u64)
+                    .map(|(i, q)| match held_angle(&m.model, q[j]) {
+                        Some(angle) => check.check(q, Some((j, angle)), i as u64),
+                        None => check.check_limp(q, j, i as u64),
                     })
                     .collect::<Result<_>>()?
             } else {

@@ -16,6 +16,7 @@
 //! lower point estimate that chance explains (e.g. 19 of 20 against 20 of 20).
 
 pub mod feasibility;
+pub mod limp_statics;
 mod render;
 pub mod trace;
 

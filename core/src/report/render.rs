@@ -240,7 +240,7 @@ impl Report {
         }
         for m in &self.models {
             writeln!(s, "\n## Fault model: {}\n", model_title(m)).ok();
-            s += "Success % [95 % CI] per schedule and faulted joint. Ceiling = the feasibility bound (`ftc feasibility`): the share of the cell's start poses from which, with the joint held where this fault holds it from the start, the other joints can grasp the bar and pull it out within their limits (\"–\": the model holds no angle, not checked).\n\n";
+            s += "Success % [95 % CI] per schedule and faulted joint. Ceiling = the feasibility bound (`ftc feasibility`): the share of the cell's start poses from which, with the fault present from the start, the other joints can grasp the bar and pull it out within their limits: the joint held where the fault holds it, or, limp, at rest under gravity at the grasp and held by the bar's reaction within the grip during the pull (\"–\": weak, not checked).\n\n";
             self.controller_table_header(&mut s, &["schedule", "joint", "ceiling"]);
             let mut model_cells = Vec::new();
             for sc in EVAL_SCENARIOS.iter().skip(1) {
