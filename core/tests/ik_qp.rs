@@ -152,7 +152,7 @@ fn a_fault_during_the_reach_restarts_it_from_where_the_hand_is() {
     // A stuck drive striking mid-reach throws the hand tens of centimetres
     // off a path that runs on the clock; without a restart the oracle QP
     // closed its fingers in the air (15 % strict on `fault_mid_motion`).
-    // `ftc eval` now measures 92 %.
+    // `ftc eval` now measures 98 % (the restart while the fingers close too).
     let strict = strict_successes("fault_mid_motion", None, IkMode::QpFaultAwareOracle, 13, 10);
     assert!(strict >= 7, "{strict} of 10 strict successes");
 }
@@ -182,4 +182,28 @@ fn a_stuck_drive_still_travelling_is_waited_for_before_the_reach_is_planned() {
         10,
     );
     assert!(strict >= 8, "{strict} of 10 strict successes");
+}
+
+#[test]
+fn a_fault_while_the_fingers_close_reaches_again_instead_of_closing_on_air() {
+    // Episodes of `fault_mid_motion` (seed 0) the oracle QP lost: the stuck
+    // drive struck while the fingers closed at the bar and threw the hand
+    // 0.3 m off it; the restart applied only before the grasp phase, so the
+    // fingers closed on air and the pull dragged nothing (92 % on the row).
+    // The reach now restarts when a fault moves the hand off the bar while
+    // the fingers close: `ftc eval` measures 98 %.
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let loaded = Scenario::load_named("fault_mid_motion", &names).unwrap();
+    env.set_fault_plan(FaultPlan::Scenario(loaded));
+    let mut c = controller(&env, IkMode::QpFaultAwareOracle);
+    let lost = [18, 25, 49, 65, 76, 82, 98];
+    let strict = lost
+        .iter()
+        .filter(|&&i| {
+            env.reset(derive_seed(0, i));
+            run_episode(&mut env, &mut c, true).success_strict()
+        })
+        .count();
+    assert!(strict >= 5, "{strict} of {} strict successes", lost.len());
 }

@@ -39,6 +39,9 @@ const FAILED_HOLD_STEPS: u32 = 60;
 const FAILED_SETTLED_RAD_S: f64 = 0.2;
 /// Trajectory restarts a QP fault-aware mode may make in one episode.
 const MAX_REACH_RESTARTS: u32 = 3;
+/// How far off the bar (m, beyond the grasp set's slack along it) the
+/// measured hand may be while the fingers close before the reach restarts.
+const CLOSE_OFF_BAR_M: f64 = 0.02;
 /// Seed of the reach planner's IK restarts: plans are deterministic.
 const REACH_PLAN_SEED: u64 = 0x5eed;
 
@@ -436,10 +439,17 @@ impl IkBaseline {
         // The trajectory's own clock: restarted when a fault before the
         // grasp made the arm plan a new reach.
         let mut t = input.time_s + self.dt - self.trajectory_start_s;
-        let reaching = self
-            .trajectory
-            .as_ref()
-            .is_some_and(|tr| matches!(tr.phase(t), Phase::ToPregrasp | Phase::Approach));
+        let reaching = self.trajectory.as_ref().is_some_and(|tr| match tr.phase(t) {
+            Phase::ToPregrasp | Phase::Approach => true,
+            // A fault while the fingers close can throw the hand off the bar
+            // (a stuck drive travelling to its value): they would close on
+            // air. Reach again from where the hand is, as during the reach.
+            Phase::Close => {
+                usable.iter().any(|u| !u)
+                    && self.hand_off_bar(tr, &q_m) > CLOSE_OFF_BAR_M
+            }
+            _ => false,
+        });
         let failed_moving =
             (0..7).any(|i| !usable[i] && input.velocity[i].abs() > FAILED_SETTLED_RAD_S);
         if self.mode != IkMode::Qp
@@ -626,6 +636,16 @@ impl IkBaseline {
             })
         });
         restart
+    }
+
+    /// How far (m) the hand at `q` (rad) is from the grasp set of `traj`'s
+    /// bar: its distance from the bar's axis, or along it beyond the grasp
+    /// set's slack, whichever is larger.
+    fn hand_off_bar(&self, traj: &DrawerTrajectory, q: &JointVector) -> f64 {
+        let (_, grasp, _) = traj.key_poses();
+        let rel = grasp.inverse_transform_point(&self.kin.forward(q).translation.vector.into());
+        let along = rel.x.abs() - self.cfg.ik_qp.bar_slack_m;
+        rel.coords.yz().norm().max(along)
     }
 
     /// Starts the drawer trajectory again from the hand at `base` (rad),
