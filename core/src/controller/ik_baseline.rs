@@ -439,17 +439,19 @@ impl IkBaseline {
         // The trajectory's own clock: restarted when a fault before the
         // grasp made the arm plan a new reach.
         let mut t = input.time_s + self.dt - self.trajectory_start_s;
-        let reaching = self.trajectory.as_ref().is_some_and(|tr| match tr.phase(t) {
-            Phase::ToPregrasp | Phase::Approach => true,
-            // A fault while the fingers close can throw the hand off the bar
-            // (a stuck drive travelling to its value): they would close on
-            // air. Reach again from where the hand is, as during the reach.
-            Phase::Close => {
-                usable.iter().any(|u| !u)
-                    && self.hand_off_bar(tr, &q_m) > CLOSE_OFF_BAR_M
-            }
-            _ => false,
-        });
+        let reaching = self
+            .trajectory
+            .as_ref()
+            .is_some_and(|tr| match tr.phase(t) {
+                Phase::ToPregrasp | Phase::Approach => true,
+                // A fault while the fingers close can throw the hand off the bar
+                // (a stuck drive travelling to its value): they would close on
+                // air. Reach again from where the hand is, as during the reach.
+                Phase::Close => {
+                    usable.iter().any(|u| !u) && self.hand_off_bar(tr, &q_m) > CLOSE_OFF_BAR_M
+                }
+                _ => false,
+            });
         let failed_moving =
             (0..7).any(|i| !usable[i] && input.velocity[i].abs() > FAILED_SETTLED_RAD_S);
         if self.mode != IkMode::Qp

@@ -71,7 +71,8 @@ const POSE_TOLERANCE: f64 = 1e-4;
 /// N·m of the limp joint's gravity torque that weigh as 1 m (or rad) of pose
 /// error in the least-squares step.
 const TORQUE_SCALE_NM: f64 = 10.0;
-/// Attempts per grasp sample: from the start pose, then seeded restarts.
+/// Balanced-rest solves per grasp sample: from the start pose, then from
+/// seeded random configurations.
 const ATTEMPTS: usize = 24;
 /// Levenberg–Marquardt iterations per attempt.
 const ITERATIONS: usize = 100;
@@ -229,31 +230,48 @@ impl LimpStatics {
         let mut usable = [true; DOF];
         usable[j] = false;
         let lim = kin.limits()[j];
+        let pulls_out = |at_grasp: JointVector, pose: &Isometry3<f64>| {
+            let mut q = at_grasp;
+            pull_path(pose, goal.pull).all(|(opening, t)| {
+                let s = kin.solve_masked(&q, &t, &follow, &[true; DOF]);
+                q = s.q;
+                s.converged && self.grip_holds(kin, &q, j, &pull_dir, opening)
+            })
+        };
         for pose in grasp_set_samples(goal.grasp, qp) {
-            let resting_on_limit = [lim.lower, lim.upper].into_iter().find_map(|end| {
+            // Every rest found is a candidate: one whose pull runs into a
+            // limit does not rule out another posture at the same grasp.
+            for end in [lim.lower, lim.upper] {
                 let mut q0 = *start;
                 q0[j] = end;
                 let sol = kin.solve_masked(&q0, &pose, &on_limit, &usable);
                 let g = self.rest_torque(kin, &sol.q, j);
-                (sol.converged && Self::on_pressed_limit(kin, &sol.q, j, g)).then_some(sol.q)
-            });
-            let Some(at_grasp) =
-                resting_on_limit.or_else(|| self.solve_at_rest(kin, start, &pose, j, &mut rng))
-            else {
-                continue;
-            };
-            grasp = true;
-            let mut q = at_grasp;
-            let pulled_out = pull_path(&pose, goal.pull).all(|(opening, t)| {
-                let s = kin.solve_masked(&q, &t, &follow, &[true; DOF]);
-                q = s.q;
-                s.converged && self.grip_holds(kin, &q, j, &pull_dir, opening)
-            });
-            if pulled_out {
-                return Feasibility {
-                    grasp: true,
-                    pull: true,
+                if sol.converged && Self::on_pressed_limit(kin, &sol.q, j, g) {
+                    grasp = true;
+                    if pulls_out(sol.q, &pose) {
+                        return Feasibility {
+                            grasp: true,
+                            pull: true,
+                        };
+                    }
+                }
+            }
+            for attempt in 0..ATTEMPTS {
+                let from = if attempt == 0 {
+                    kin.clamp_to_limits(start)
+                } else {
+                    kin.random_configuration(&mut rng)
                 };
+                let Some(at_grasp) = self.solve_at_rest(kin, &from, &pose, j) else {
+                    continue;
+                };
+                grasp = true;
+                if pulls_out(at_grasp, &pose) {
+                    return Feasibility {
+                        grasp: true,
+                        pull: true,
+                    };
+                }
             }
         }
         Feasibility { grasp, pull: false }
@@ -283,60 +301,48 @@ impl LimpStatics {
     }
 
     /// A configuration (rad) with the tip at `target` and joint `j` at rest
-    /// under gravity, from `q0` and then from random restarts drawn from
-    /// `rng`; `None` if no attempt converged.
+    /// under gravity, solved from `from` (rad); `None` if the solve did not
+    /// converge or ended balanced on a ridge.
     fn solve_at_rest(
         &self,
         kin: &ArmKinematics,
-        q0: &JointVector,
+        from: &JointVector,
         target: &Isometry3<f64>,
         j: usize,
-        rng: &mut ChaCha8Rng,
     ) -> Option<JointVector> {
         let all = [true; DOF];
-        for attempt in 0..ATTEMPTS {
-            let mut q = if attempt == 0 {
-                kin.clamp_to_limits(q0)
-            } else {
-                kin.random_configuration(rng)
-            };
-            for _ in 0..ITERATIONS {
-                let (pose, jac) = kin.forward_and_jacobian(&q);
-                let e6 = task_error(&pose, target, &TaskMask::POSE);
-                let g = self.rest_torque(kin, &q, j);
-                if e6.fixed_rows::<3>(0).norm() <= POSE_TOLERANCE
-                    && e6.fixed_rows::<3>(3).norm() <= POSE_TOLERANCE
-                    && g.abs() <= REST_TORQUE_NM
-                {
-                    if self.rest_is_stable(kin, &q, j) {
-                        return Some(q);
-                    }
-                    // Balanced on a ridge: the slightest push tips it over.
-                    break;
-                }
-                // Rows: the pose error, then the gravity torque (scaled).
-                let mut a = SMatrix::<f64, 7, DOF>::zeros();
-                a.fixed_view_mut::<6, DOF>(0, 0).copy_from(&jac);
-                let mut e = SVector::<f64, 7>::zeros();
-                e.fixed_rows_mut::<6>(0).copy_from(&e6);
-                e[6] = -g / TORQUE_SCALE_NM;
-                for k in 0..DOF {
-                    let mut up = q;
-                    let mut down = q;
-                    up[k] += GRADIENT_STEP_RAD;
-                    down[k] -= GRADIENT_STEP_RAD;
-                    a[(6, k)] = (self.rest_torque(kin, &up, j) - self.rest_torque(kin, &down, j))
-                        / (2.0 * GRADIENT_STEP_RAD * TORQUE_SCALE_NM);
-                }
-                // Levenberg–Marquardt damping that vanishes near the solution.
-                let lambda2 = 1e-6 + 0.5 * e.norm_squared();
-                let lhs = a * a.transpose() + SMatrix::<f64, 7, 7>::identity() * lambda2;
-                let Some(chol) = lhs.cholesky() else {
-                    break;
-                };
-                let dq = a.transpose() * chol.solve(&e);
-                q = kin.apply_step(&q, &dq, 1.0, &all);
+        let mut q = *from;
+        for _ in 0..ITERATIONS {
+            let (pose, jac) = kin.forward_and_jacobian(&q);
+            let e6 = task_error(&pose, target, &TaskMask::POSE);
+            let g = self.rest_torque(kin, &q, j);
+            if e6.fixed_rows::<3>(0).norm() <= POSE_TOLERANCE
+                && e6.fixed_rows::<3>(3).norm() <= POSE_TOLERANCE
+                && g.abs() <= REST_TORQUE_NM
+            {
+                // Balanced on a ridge, the slightest push tips it over.
+                return self.rest_is_stable(kin, &q, j).then_some(q);
             }
+            // Rows: the pose error, then the gravity torque (scaled).
+            let mut a = SMatrix::<f64, 7, DOF>::zeros();
+            a.fixed_view_mut::<6, DOF>(0, 0).copy_from(&jac);
+            let mut e = SVector::<f64, 7>::zeros();
+            e.fixed_rows_mut::<6>(0).copy_from(&e6);
+            e[6] = -g / TORQUE_SCALE_NM;
+            for k in 0..DOF {
+                let mut up = q;
+                let mut down = q;
+                up[k] += GRADIENT_STEP_RAD;
+                down[k] -= GRADIENT_STEP_RAD;
+                a[(6, k)] = (self.rest_torque(kin, &up, j) - self.rest_torque(kin, &down, j))
+                    / (2.0 * GRADIENT_STEP_RAD * TORQUE_SCALE_NM);
+            }
+            // Levenberg–Marquardt damping that vanishes near the solution.
+            let lambda2 = 1e-6 + 0.5 * e.norm_squared();
+            let lhs = a * a.transpose() + SMatrix::<f64, 7, 7>::identity() * lambda2;
+            let chol = lhs.cholesky()?;
+            let dq = a.transpose() * chol.solve(&e);
+            q = kin.apply_step(&q, &dq, 1.0, &all);
         }
         None
     }
@@ -384,14 +390,13 @@ mod tests {
         let start = JointVector::from_column_slice(&task.robot.default_pose[..7]);
         let traj = DrawerTrajectory::new(&task, &ik, kin.forward(&start)).unwrap();
         let (_, grasp, _) = traj.key_poses();
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
         // panda_joint1's axis is vertical: gravity never turns it.
         assert!(s.rest_torque(&kin, &start, 0).abs() < 1e-9);
         // panda_joint4 (the elbow) carries the forearm's weight at the start.
         assert!(s.rest_torque(&kin, &start, 3).abs() > 1.0);
         for j in [0, 4] {
             let q = s
-                .solve_at_rest(&kin, &start, &grasp, j, &mut rng)
+                .solve_at_rest(&kin, &start, &grasp, j)
                 .expect("a grasp at rest");
             assert!(s.rest_torque(&kin, &q, j).abs() <= REST_TORQUE_NM);
             let at = kin.forward(&q);
