@@ -41,6 +41,7 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;
+pub mod type_hash;
 
 /// The name of a ROS interface type: its package and its name, e.g.
 /// `sensor_msgs` / `JointState`.
@@ -75,6 +76,11 @@ pub trait RosMessage: serde::Serialize + serde::de::DeserializeOwned + Clone + D
     fn ros_name() -> String {
         format!("{}/msg/{}", Self::TYPE_NAME.package, Self::TYPE_NAME.name)
     }
+
+    /// Its REP-2011 type hash (`RIHS01_…`, [`type_hash`]).
+    fn type_hash() -> Option<&'static str> {
+        type_hash::message_type_hash(Self::TYPE_NAME)
+    }
 }
 
 /// A ROS service type: a marker tying request and response together.
@@ -90,6 +96,11 @@ pub trait RosService {
     /// `std_srvs/srv/Trigger`.
     fn ros_name() -> String {
         format!("{}/srv/{}", Self::TYPE_NAME.package, Self::TYPE_NAME.name)
+    }
+
+    /// Its REP-2011 type hash (`RIHS01_…`, [`type_hash`]).
+    fn type_hash() -> Option<&'static str> {
+        type_hash::service_type_hash(Self::TYPE_NAME)
     }
 }
 

@@ -149,7 +149,11 @@ impl BagWriter {
                 path: path.clone(),
                 source,
             })?;
-        let metadata = BTreeMap::from([("offered_qos_profiles".to_owned(), qos.to_yaml())]);
+        let mut metadata = BTreeMap::from([("offered_qos_profiles".to_owned(), qos.to_yaml())]);
+        // rosbag2 (Jazzy) keeps the type's REP-2011 hash per channel.
+        if let Some(h) = ftc_msgs::type_hash::message_type_hash(type_name) {
+            metadata.insert("topic_type_hash".to_owned(), h.to_owned());
+        }
         let channel = self
             .mcap
             .add_channel(schema, name, "cdr", &metadata)
@@ -242,8 +246,12 @@ impl BagWriter {
             let qos = t.qos.to_yaml().replace('\n', "\\n");
             let _ = write!(
                 s,
-                "    - topic_metadata:\n        name: {}\n        type: {}/msg/{}\n        serialization_format: cdr\n        offered_qos_profiles: \"{qos}\"\n        type_description_hash: \"\"\n      message_count: {}\n",
-                t.name, t.type_name.package, t.type_name.name, t.count
+                "    - topic_metadata:\n        name: {}\n        type: {}/msg/{}\n        serialization_format: cdr\n        offered_qos_profiles: \"{qos}\"\n        type_description_hash: \"{}\"\n      message_count: {}\n",
+                t.name,
+                t.type_name.package,
+                t.type_name.name,
+                ftc_msgs::type_hash::message_type_hash(t.type_name).unwrap_or_default(),
+                t.count
             );
         }
         s.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n");
@@ -327,7 +335,23 @@ mod tests {
         )
         .unwrap();
         assert_eq!(qos[0]["depth"], 10);
+        // The type's hash, as rosbag2 records it (it was always "").
+        let joint_state_hash = JointState::type_hash().unwrap();
+        assert_eq!(
+            topic["topic_metadata"]["type_description_hash"],
+            joint_state_hash
+        );
         let bytes = std::fs::read(dir.join("run1_0.mcap")).unwrap();
         assert_eq!(&bytes[..8], b"\x89MCAP0\r\n");
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let channel = summary
+            .channels
+            .values()
+            .find(|c| c.topic == "/joint_states")
+            .unwrap();
+        assert_eq!(
+            channel.metadata.get("topic_type_hash").map(String::as_str),
+            Some(joint_state_hash)
+        );
     }
 }

@@ -327,13 +327,24 @@ impl Drop for RosNode {
 }
 
 /// The ros2-client name of a message type.
+/// With its type hash, which every endpoint of the type then announces in
+/// its USER_DATA, as rmw does (`ros2 topic info -v` shows it).
 pub fn message_type<M: RosMessage>() -> MessageTypeName {
-    MessageTypeName::new(M::TYPE_NAME.package, M::TYPE_NAME.name)
+    let name = MessageTypeName::new(M::TYPE_NAME.package, M::TYPE_NAME.name);
+    match M::type_hash() {
+        Some(h) => name.with_type_hash(h),
+        None => name,
+    }
 }
 
-/// The ros2-client name of a service type.
+/// The ros2-client name of a service type, with its type hash (announced on
+/// its request and reply topics).
 pub fn service_type<S: RosService>() -> ServiceTypeName {
-    ServiceTypeName::new(S::TYPE_NAME.package, S::TYPE_NAME.name)
+    let name = ServiceTypeName::new(S::TYPE_NAME.package, S::TYPE_NAME.name);
+    match S::type_hash() {
+        Some(h) => name.with_type_hash(h),
+        None => name,
+    }
 }
 
 /// A checked node name (rcl's rules: base name of letters, digits and `_`,

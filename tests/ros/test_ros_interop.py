@@ -8,7 +8,9 @@ third_party/README.md) and checked here from the outside on a running ``/panda_s
   refused the topic;
 - ``/parameter_events`` was published TRANSIENT_LOCAL, so a late ``ros2 topic echo`` replayed old
   events (rclcpp publishes it volatile);
-- ``ros2 param describe`` showed "(description missing, not implemented)" and no ranges.
+- ``ros2 param describe`` showed "(description missing, not implemented)" and no ranges;
+- ``ros2 topic info -v`` showed ``Topic type hash: INVALID`` for every endpoint: RustDDS never
+  announced an endpoint's USER_DATA, where rmw puts ``typehash=RIHS01_…;``.
 
 And the ROS arguments a ROS user writes (``ros2 run``, launch files): ``--params-file`` with node
 names and wildcards, ``-r FROM:=TO`` topic and service remapping, ``__node``/``__ns``,
@@ -17,13 +19,15 @@ names and wildcards, ``-r FROM:=TO`` topic and service remapping, ``__node``/``_
 
 from __future__ import annotations
 
+import json
+import sys
 import time
 from pathlib import Path
 
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import DescribeParameters
 from rclpy.qos import DurabilityPolicy
-from ros_graph import SIM
+from ros_graph import EPISODE_STATUS, SIM
 from ros_harness import Probe, RustNodeLauncher, ros_args
 from sensor_msgs.msg import JointState
 
@@ -244,3 +248,31 @@ def test_a_late_joiner_of_active_policy_gets_the_current_policy_only(
     probe.spin_for(1.0)  # anything older would arrive with it
     probe.node.destroy_subscription(sub)
     assert [m.path.rsplit("/", 1)[-1] for m in got] == ["paper_reward.onnx"], [m.path for m in got]
+
+
+def rosidl_hash(ros_type: str) -> str:
+    """The REP-2011 hash rosidl wrote for ``ros_type`` (``pkg/msg/Name``) into the installed package."""
+    package, kind, name = ros_type.split("/")
+    data = json.loads((Path(sys.prefix) / "share" / package / kind / f"{name}.json").read_text())
+    return next(e["hash_string"] for e in data["type_hashes"] if e["type_name"] == ros_type)
+
+
+def test_endpoints_announce_the_type_hash_rosidl_gives(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    start(rust_node, probe)
+    for topic, ros_type in [
+        ("/joint_states", "sensor_msgs/msg/JointState"),
+        (EPISODE_STATUS, "ftc_interfaces/msg/EpisodeStatus"),
+    ]:
+        assert probe.spin_until(
+            lambda topic=topic: any(p.node_name == NODE for p in probe.node.get_publishers_info_by_topic(topic)),
+            10.0,
+        ), topic
+        ours = [p for p in probe.node.get_publishers_info_by_topic(topic) if p.node_name == NODE]
+        assert {str(p.topic_type_hash) for p in ours} == {rosidl_hash(ros_type)}, (topic, ours)
+    # A subscription announces it too (the simulator's command input).
+    assert probe.spin_until(
+        lambda: any(s.node_name == NODE for s in probe.node.get_subscriptions_info_by_topic("/panda_sim/commands")),
+        10.0,
+    )
+    subs = [s for s in probe.node.get_subscriptions_info_by_topic("/panda_sim/commands") if s.node_name == NODE]
+    assert all(str(s.topic_type_hash).startswith("RIHS01_") for s in subs), subs
