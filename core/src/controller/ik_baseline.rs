@@ -40,8 +40,12 @@ const FAILED_SETTLED_RAD_S: f64 = 0.2;
 /// Trajectory restarts a QP fault-aware mode may make in one episode.
 const MAX_REACH_RESTARTS: u32 = 3;
 /// How far off the bar (m, beyond the grasp set's slack along it) the
-/// measured hand may be while the fingers close before the reach restarts.
+/// measured hand may be while the fingers close, or in a pull that has not
+/// moved the drawer, before the reach restarts.
 const CLOSE_OFF_BAR_M: f64 = 0.02;
+/// Drawer opening (m) below which the bar is taken to be where the
+/// trajectory planned it (the off-bar restart in the pull).
+const SHUT_DRAWER_M: f64 = 0.01;
 /// Seed of the reach planner's IK restarts: plans are deterministic.
 const REACH_PLAN_SEED: u64 = 0x5eed;
 
@@ -446,9 +450,14 @@ impl IkBaseline {
                 Phase::ToPregrasp | Phase::Approach => true,
                 // A fault while the fingers close can throw the hand off the bar
                 // (a stuck drive travelling to its value): they would close on
-                // air. Reach again from where the hand is, as during the reach.
-                Phase::Close => {
-                    usable.iter().any(|u| !u) && self.hand_off_bar(tr, &q_m) > CLOSE_OFF_BAR_M
+                // air, and the pull drag nothing. Reach again from where the
+                // hand is, as during the reach; in the pull too, while the
+                // drawer is still shut (the detector may name the joint only
+                // then), so the bar is where the trajectory put it.
+                Phase::Close | Phase::Pull => {
+                    usable.iter().any(|u| !u)
+                        && input.drawer_position < SHUT_DRAWER_M
+                        && self.hand_off_bar(tr, &q_m) > CLOSE_OFF_BAR_M
                 }
                 _ => false,
             });
