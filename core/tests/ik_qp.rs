@@ -152,7 +152,7 @@ fn a_fault_during_the_reach_restarts_it_from_where_the_hand_is() {
     // A stuck drive striking mid-reach throws the hand tens of centimetres
     // off a path that runs on the clock; without a restart the oracle QP
     // closed its fingers in the air (15 % strict on `fault_mid_motion`).
-    // `ftc eval` now measures 98 % (the restart while the fingers close too).
+    // `ftc eval` now measures 99 % (the restart while the fingers close too).
     let strict = strict_successes("fault_mid_motion", None, IkMode::QpFaultAwareOracle, 13, 10);
     assert!(strict >= 7, "{strict} of 10 strict successes");
 }
@@ -191,7 +191,8 @@ fn a_fault_while_the_fingers_close_reaches_again_instead_of_closing_on_air() {
     // 0.3 m off it; the restart applied only before the grasp phase, so the
     // fingers closed on air and the pull dragged nothing (92 % on the row).
     // The reach now restarts when a fault moves the hand off the bar while
-    // the fingers close: `ftc eval` measures 98 %.
+    // the fingers close (or in a pull that has not moved the drawer):
+    // `ftc eval` measures 99 %.
     let mut env = DrawerEnv::shipped().unwrap();
     let names = env.config().joint_names();
     let loaded = Scenario::load_named("fault_mid_motion", &names).unwrap();
@@ -206,4 +207,32 @@ fn a_fault_while_the_fingers_close_reaches_again_instead_of_closing_on_air() {
         })
         .count();
     assert!(strict >= 5, "{strict} of {} strict successes", lost.len());
+}
+
+#[test]
+fn a_fault_the_detector_names_only_in_the_pull_still_reaches_again() {
+    // Episodes of `fault_mid_motion` (seed 0) that `ik-qp-fault-aware` lost
+    // after the close-phase restart existed: its detector named the stuck
+    // joint only once the pull had begun, with the hand already thrown off
+    // the bar, so nothing restarted (79 % then 98 % on the row). The
+    // restart now also runs in a pull that has not moved the drawer:
+    // `ftc eval` measures 99 %.
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let loaded = Scenario::load_named("fault_mid_motion", &names).unwrap();
+    env.set_fault_plan(FaultPlan::Scenario(loaded));
+    let mut c = controller(&env, IkMode::QpFaultAware);
+    // Episode 25 is the one the close-phase restart alone still lost; the
+    // others were lost before either restart.
+    let lost = [25, 4, 16, 23, 27, 29, 37, 60];
+    let strict: Vec<bool> = lost
+        .iter()
+        .map(|&i| {
+            env.reset(derive_seed(0, i));
+            run_episode(&mut env, &mut c, true).success_strict()
+        })
+        .collect();
+    assert!(strict[0], "episode 25 lost: {strict:?}");
+    let n = strict.iter().filter(|s| **s).count();
+    assert!(n >= 6, "{n} of {} strict successes", lost.len());
 }
