@@ -138,6 +138,23 @@ fn strict_successes(scenario: &str, joint: Option<&str>, mode: IkMode, seed: u64
         .count()
 }
 
+/// Whether each of `episodes` of `scenario` (start poses from `seed`) was a
+/// strict success of `mode`.
+fn strict_episodes(scenario: &str, mode: IkMode, seed: u64, episodes: &[u64]) -> Vec<bool> {
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let loaded = Scenario::load_named(scenario, &names).unwrap();
+    env.set_fault_plan(FaultPlan::Scenario(loaded));
+    let mut c = controller(&env, mode);
+    episodes
+        .iter()
+        .map(|&i| {
+            env.reset(derive_seed(seed, i));
+            run_episode(&mut env, &mut c, true).success_strict()
+        })
+        .collect()
+}
+
 #[test]
 fn the_qp_with_its_own_detector_plans_around_the_stuck_joint_it_found() {
     // Before the reach was planned around the detected joint, the detector
@@ -193,19 +210,9 @@ fn a_fault_while_the_fingers_close_reaches_again_instead_of_closing_on_air() {
     // The reach now restarts when a fault moves the hand off the bar while
     // the fingers close (or in a pull that has not moved the drawer):
     // `ftc eval` measures 99 %.
-    let mut env = DrawerEnv::shipped().unwrap();
-    let names = env.config().joint_names();
-    let loaded = Scenario::load_named("fault_mid_motion", &names).unwrap();
-    env.set_fault_plan(FaultPlan::Scenario(loaded));
-    let mut c = controller(&env, IkMode::QpFaultAwareOracle);
     let lost = [18, 25, 49, 65, 76, 82, 98];
-    let strict = lost
-        .iter()
-        .filter(|&&i| {
-            env.reset(derive_seed(0, i));
-            run_episode(&mut env, &mut c, true).success_strict()
-        })
-        .count();
+    let strict = strict_episodes("fault_mid_motion", IkMode::QpFaultAwareOracle, 0, &lost);
+    let strict = strict.iter().filter(|s| **s).count();
     assert!(strict >= 5, "{strict} of {} strict successes", lost.len());
 }
 
@@ -217,21 +224,10 @@ fn a_fault_the_detector_names_only_in_the_pull_still_reaches_again() {
     // the bar, so nothing restarted (79 % then 98 % on the row). The
     // restart now also runs in a pull that has not moved the drawer:
     // `ftc eval` measures 99 %.
-    let mut env = DrawerEnv::shipped().unwrap();
-    let names = env.config().joint_names();
-    let loaded = Scenario::load_named("fault_mid_motion", &names).unwrap();
-    env.set_fault_plan(FaultPlan::Scenario(loaded));
-    let mut c = controller(&env, IkMode::QpFaultAware);
     // Episode 25 is the one the close-phase restart alone still lost; the
     // others were lost before either restart.
     let lost = [25, 4, 16, 23, 27, 29, 37, 60];
-    let strict: Vec<bool> = lost
-        .iter()
-        .map(|&i| {
-            env.reset(derive_seed(0, i));
-            run_episode(&mut env, &mut c, true).success_strict()
-        })
-        .collect();
+    let strict = strict_episodes("fault_mid_motion", IkMode::QpFaultAware, 0, &lost);
     assert!(strict[0], "episode 25 lost: {strict:?}");
     let n = strict.iter().filter(|s| **s).count();
     assert!(n >= 6, "{n} of {} strict successes", lost.len());

@@ -374,6 +374,18 @@ mod tests {
         (task, ik, kin, statics)
     }
 
+    /// The bar's grasp pose and the pull (m) of the trajectory from `start`.
+    fn bar(
+        task: &TaskConfig,
+        ik: &IkBaselineConfig,
+        kin: &ArmKinematics,
+        start: &JointVector,
+    ) -> (Isometry3<f64>, Vector3<f64>) {
+        let traj = DrawerTrajectory::new(task, ik, kin.forward(start)).unwrap();
+        let (_, grasp, pulled) = traj.key_poses();
+        (grasp, pulled.translation.vector - grasp.translation.vector)
+    }
+
     #[test]
     fn the_grip_and_the_drawer_come_from_the_scene_files() {
         let (_, _, _, s) = setup();
@@ -388,8 +400,7 @@ mod tests {
     fn a_limp_joint_at_a_grasp_found_at_rest_feels_no_gravity_torque() {
         let (task, ik, kin, s) = setup();
         let start = JointVector::from_column_slice(&task.robot.default_pose[..7]);
-        let traj = DrawerTrajectory::new(&task, &ik, kin.forward(&start)).unwrap();
-        let (_, grasp, _) = traj.key_poses();
+        let (grasp, _) = bar(&task, &ik, &kin, &start);
         // panda_joint1's axis is vertical: gravity never turns it.
         assert!(s.rest_torque(&kin, &start, 0).abs() < 1e-9);
         // panda_joint4 (the elbow) carries the forearm's weight at the start.
@@ -412,11 +423,10 @@ mod tests {
         // its limits gravity pulls it away.
         let (task, ik, kin, s) = setup();
         let start = JointVector::from_column_slice(&task.robot.default_pose[..7]);
-        let traj = DrawerTrajectory::new(&task, &ik, kin.forward(&start)).unwrap();
-        let (_, grasp, pulled) = traj.key_poses();
+        let (grasp, pull) = bar(&task, &ik, &kin, &start);
         let goal = GraspGoal {
             grasp: &grasp,
-            pull: pulled.translation.vector - grasp.translation.vector,
+            pull,
             pregrasp_back_m: ik.pregrasp_back_m,
         };
         let f = s.check(&kin, &ik.ik_qp, &start, 3, &goal, 0);
@@ -431,11 +441,10 @@ mod tests {
     fn the_bar_holds_a_limp_shoulder_with_most_of_the_grip_and_not_with_half() {
         let (task, ik, kin, s) = setup();
         let start = JointVector::from_column_slice(&task.robot.default_pose[..7]);
-        let traj = DrawerTrajectory::new(&task, &ik, kin.forward(&start)).unwrap();
-        let (_, grasp, pulled) = traj.key_poses();
+        let (grasp, pull) = bar(&task, &ik, &kin, &start);
         let goal = GraspGoal {
             grasp: &grasp,
-            pull: pulled.translation.vector - grasp.translation.vector,
+            pull,
             pregrasp_back_m: ik.pregrasp_back_m,
         };
         let healthy =
