@@ -71,6 +71,9 @@ class Args:
     action_interface: str = "increment"
     """how actions become joint targets: increment (the authors') | residual:<ik mode>:<arm rad>:<finger m>
     (corrections of that IK controller's targets, e.g. residual:ik-fault-aware:0.1:0.01)"""
+    history_frames: int = 0
+    """the actor's memory: 0, the 23 observation values alone (the authors'); k, its last k frames of
+    observation and previous action, newest first (ftc_core::task::ObservationHistory, in the env)"""
     num_envs: int = 128
     """parallel environments"""
     num_steps: int = 32
@@ -307,7 +310,8 @@ def policy_contract(args: Args, info: dict, trained_with: dict) -> dict[str, str
     from ftc_env import policy_contract as contract_of_task
 
     meta = dict(contract_of_task(json.dumps(trained_with), reward=args.reward, task=args.task or None,
-                                 action_interface=args.action_interface))
+                                 action_interface=args.action_interface,
+                                 history_frames=args.history_frames))
     if meta["task_version"] != info["task_version"]:
         raise RuntimeError(f"the task file changed since this policy was trained ({info['task_version']} then, "
                            f"{meta['task_version']} now); its contract would be false "
@@ -316,7 +320,7 @@ def policy_contract(args: Args, info: dict, trained_with: dict) -> dict[str, str
 
 
 def export_onnx(actor: Actor, path: Path, metadata: dict[str, str], obs_dim: int) -> float:
-    """Exports the deterministic actor to `path` (input `obs` [B, 23], output `action` [B, 9]),
+    """Exports the deterministic actor to `path` (input `obs` [B, obs_dim]: 23, or the history's frames × 32, output `action` [B, 9]),
     writes `metadata` into metadata_props and checks onnxruntime against torch.
     Returns the largest absolute difference on random inputs."""
     import onnx
@@ -428,7 +432,8 @@ class Rollout:
         self.args = args
         self.env = PandaDrawerVectorEnv(num_envs, seed=seed, faults=args.faults, reward=args.reward,
                                         task=args.task or None, autoreset_mode=AutoresetMode.SAME_STEP,
-                                        action_interface=args.action_interface)
+                                        action_interface=args.action_interface,
+                                        history_frames=args.history_frames)
         self.info = self.env.task_info
         self.seed = seed
         self.obs = self.priv = None
@@ -551,7 +556,7 @@ def train(args: Args) -> dict:
     if args.ray:
         from ftc_env import task_info
 
-        info = task_info(reward=args.reward, task=args.task or None)
+        info = task_info(reward=args.reward, task=args.task or None, history_frames=args.history_frames)
     else:
         local = Rollout(args, args.num_envs, args.seed)
         info = local.info

@@ -7,9 +7,12 @@
 #     STEPS=200000 ALLOW_DIRTY=1 training/train_default.sh   # a short try on a dirty tree
 #
 # The policy is a residual one (docs/policy.md): each control step the
-# fault-blind-at-start, self-detecting `ik-fault-aware` IK controller
+# fault-blind-at-start, self-detecting QP IK controller `ik-qp-fault-aware`
+# (the yardstick's mode with its own fault detector, never told the fault)
 # proposes the joint targets, and the network corrects them by at most
-# 0.05 rad per arm joint and 5 mm per finger. It trains with a fault drawn
+# 0.05 rad per arm joint and 5 mm per finger. The actor has a memory: its
+# last 4 frames of observation and previous action (--history-frames 4,
+# 67 ms; ftc_core::task::ObservationHistory). It trains with a fault drawn
 # per episode over all 7 arm joints, the four fault models and every
 # schedule (the paper's four, first_half and onset) or none; the actor never
 # sees the fault, the critic does. Exploration on the arm starts small
@@ -27,7 +30,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-.venv/bin/python}
 SEED=${SEED:-1}
-STEPS=${STEPS:-4915200}
+STEPS=${STEPS:-3276800}
 RUNS=training/runs
 
 if [[ -n "$(git status --porcelain)" && "${ALLOW_DIRTY:-0}" != 1 ]]; then
@@ -37,7 +40,7 @@ if [[ -n "$(git status --porcelain)" && "${ALLOW_DIRTY:-0}" != 1 ]]; then
 fi
 
 "$PY" training/ppo.py --exp-name "default_s$SEED" --seed "$SEED" \
-  --faults all --reward grasp --action-interface residual:ik-fault-aware:0.05:0.005 \
+  --faults all --reward grasp --action-interface residual:ik-qp-fault-aware:0.05:0.005 --history-frames 4 \
   --init-log-std -4 --init-log-std-fingers -1.5 --kl-target 0.03 --total-timesteps "$STEPS" --max-minutes 0 --no-progress-bar
 cargo build --release --workspace --bins   # the workspace build (shared with the tests), not -p: its features differ
 target/release/ftc eval --controller "$RUNS/default_s$SEED/best.onnx" --scenarios all --episodes 100 --seed 0

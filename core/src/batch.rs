@@ -18,7 +18,9 @@ pub const REWARD_TERMS: usize = 8;
 /// What one batched step wrote, per environment.
 #[derive(Clone, Debug, Default)]
 pub struct BatchStep {
-    /// Observations after the step (auto-reset ones are of the new episode), N × 23.
+    /// Policy inputs after the step (auto-reset ones are of the new
+    /// episode), N × [`BatchedEnv::input_dim`]: the 23 observation values,
+    /// or the policy's history ([`BatchedEnv::set_history_frames`]).
     pub obs: Vec<f32>,
     /// Critic-only privileged features after the step, N × 8.
     pub privileged: Vec<f32>,
@@ -33,7 +35,8 @@ pub struct BatchStep {
     /// Episode ended as failed: by a reflex (the Franka stopped: a true
     /// terminal) or by a physics failure, N.
     pub failed: Vec<u8>,
-    /// Observation before the auto-reset for the ended episodes (else a copy), N × 23.
+    /// Policy input before the auto-reset for the ended episodes (else a
+    /// copy), N × [`BatchedEnv::input_dim`].
     pub final_obs: Vec<f32>,
     /// [`AutoReset::NextStep`]: the environment was reset in this step
     /// instead of stepped (its action ignored), N.
@@ -173,11 +176,35 @@ impl BatchedEnv {
         self.envs[i].reset(s);
     }
 
-    /// Writes every environment's observation into `obs` (N × 23).
+    /// Gives every environment's policy a memory of its last `frames`
+    /// frames ([`crate::task::ObservationHistory`]; 0: none), from its
+    /// current observation on.
+    pub fn set_history_frames(&mut self, frames: usize) -> Result<()> {
+        for e in &mut self.envs {
+            e.set_history_frames(frames)?;
+        }
+        Ok(())
+    }
+
+    /// Frames of the policies' memory (0: none).
+    pub fn history_frames(&self) -> usize {
+        self.envs.first().map_or(0, DrawerEnv::history_frames)
+    }
+
+    /// Values of one environment's policy input: 23 (the observation), or
+    /// the history's `frames × 32`.
+    pub fn input_dim(&self) -> usize {
+        self.envs
+            .first()
+            .map_or(OBS_DIM, DrawerEnv::policy_input_dim)
+    }
+
+    /// Writes every environment's policy input into `obs` (N × [`BatchedEnv::input_dim`]).
     pub fn observe(&self, obs: &mut [f32]) -> Result<()> {
-        check_len("obs", obs.len(), self.len() * OBS_DIM)?;
-        for (e, o) in self.envs.iter().zip(obs.chunks_exact_mut(OBS_DIM)) {
-            e.observe(o.try_into().expect("chunk"));
+        let dim = self.input_dim();
+        check_len("obs", obs.len(), self.len() * dim)?;
+        for (e, o) in self.envs.iter().zip(obs.chunks_exact_mut(dim)) {
+            e.observe_policy_input(o);
         }
         Ok(())
     }
@@ -212,8 +239,9 @@ impl BatchedEnv {
                 value: f64::from(v),
             });
         }
-        out.obs.resize(n * OBS_DIM, 0.0);
-        out.final_obs.resize(n * OBS_DIM, 0.0);
+        let dim = self.input_dim();
+        out.obs.resize(n * dim, 0.0);
+        out.final_obs.resize(n * dim, 0.0);
         out.privileged.resize(n * PRIVILEGED_FEATURES, 0.0);
         out.reward.resize(n, 0.0);
         out.terms.resize(n * REWARD_TERMS, 0.0);
@@ -229,18 +257,17 @@ impl BatchedEnv {
             .zip(self.episode.par_iter_mut())
             .zip(self.pending_reset.par_iter_mut())
             .zip(actions.par_chunks_exact(ACTION_DIM))
-            .zip(out.obs.par_chunks_exact_mut(OBS_DIM))
-            .zip(out.final_obs.par_chunks_exact_mut(OBS_DIM))
+            .zip(out.obs.par_chunks_exact_mut(dim))
+            .zip(out.final_obs.par_chunks_exact_mut(dim))
             .zip(out.privileged.par_chunks_exact_mut(PRIVILEGED_FEATURES))
             .zip(out.terms.par_chunks_exact_mut(REWARD_TERMS))
             .enumerate()
             .map(
                 |(i, (((((((env, episode), pending), a), obs), final_obs), privileged), terms))| {
-                    let obs: &mut [f32; OBS_DIM] = obs.try_into().expect("chunk");
                     if std::mem::take(pending) {
                         *episode += 1;
                         env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
-                        env.observe(obs);
+                        env.observe_policy_input(obs);
                         final_obs.copy_from_slice(obs);
                         terms.fill(0.0);
                         privileged.copy_from_slice(&env.privileged());
@@ -251,7 +278,7 @@ impl BatchedEnv {
                     }
                     let r = env.step_action(a.try_into().expect("chunk"));
                     write_terms(&r.reward, terms);
-                    env.observe(obs);
+                    env.observe_policy_input(obs);
                     final_obs.copy_from_slice(obs);
                     let mut ended = Ended {
                         reward: r.reward.total as f32,
@@ -269,7 +296,7 @@ impl BatchedEnv {
                         } else {
                             *episode += 1;
                             env.reset(derive_seed(derive_seed(seed, i as u64), *episode));
-                            env.observe(obs);
+                            env.observe_policy_input(obs);
                         }
                     }
                     privileged.copy_from_slice(&env.privileged());

@@ -21,8 +21,8 @@ use crate::fault::{
 use crate::motion::{MotionMonitor, RateLimiter, Reflex, ARM_JOINTS};
 use crate::physics::{ContactReport, PandaScene, SceneState, NUM_JOINTS};
 use crate::task::{
-    apply_action, compute_reward, ActionInterface, EpisodeStats, ObservationModel, RewardTerms,
-    TaskFrames, ACTION_DIM, OBS_DIM,
+    apply_action, compute_reward, ActionInterface, EpisodeStats, ObservationHistory,
+    ObservationModel, RewardTerms, TaskFrames, ACTION_DIM, OBS_DIM,
 };
 
 /// A joint whose fault has ended is the fault's until it is back within this
@@ -118,6 +118,9 @@ pub struct DrawerEnv {
     /// The classical controller a residual policy's actions correct
     /// ([`DrawerEnv::set_action_interface`]); `None`: the authors' increments.
     residual: Option<Box<ResidualBase>>,
+    /// The policy's memory ([`DrawerEnv::set_history_frames`]); `None`: the
+    /// policy sees the current observation only.
+    history: Option<ObservationHistory>,
 }
 
 impl DrawerEnv {
@@ -181,6 +184,7 @@ impl DrawerEnv {
             fault_motion: [false; ARM_JOINTS],
             physics_trace: None,
             residual: None,
+            history: None,
         };
         env.reset(0);
         Ok(env)
@@ -279,6 +283,52 @@ impl DrawerEnv {
         }
         if let Some(r) = &mut self.residual {
             r.reset(&self.state.position);
+        }
+        self.restart_history();
+    }
+
+    /// The history starts again from the current observation.
+    fn restart_history(&mut self) {
+        if let Some(h) = &mut self.history {
+            let mut obs = [0.0; OBS_DIM];
+            self.observer.observe(&self.state, &mut obs);
+            h.clear();
+            h.push(&obs, &[0.0; ACTION_DIM]);
+        }
+    }
+
+    /// Gives the policy a memory of its last `frames` frames
+    /// ([`ObservationHistory`]; 0: none, the current observation alone),
+    /// starting from the current observation. What
+    /// [`DrawerEnv::observe_policy_input`] writes from then on.
+    pub fn set_history_frames(&mut self, frames: usize) -> Result<()> {
+        self.history = match frames {
+            0 => None,
+            k => Some(ObservationHistory::new(k, self.cfg.action.clip)?),
+        };
+        self.restart_history();
+        Ok(())
+    }
+
+    /// Frames of the policy's memory (0: none).
+    pub fn history_frames(&self) -> usize {
+        self.history.as_ref().map_or(0, ObservationHistory::frames)
+    }
+
+    /// Length of the policy's input: [`OBS_DIM`], or the history's.
+    pub fn policy_input_dim(&self) -> usize {
+        crate::task::policy_input_dim(self.history_frames())
+    }
+
+    /// Writes the policy's input into `out` ([`DrawerEnv::policy_input_dim`]
+    /// values): the observation, or the history ending with it.
+    ///
+    /// # Panics
+    /// If `out` has another length.
+    pub fn observe_policy_input(&self, out: &mut [f32]) {
+        match &self.history {
+            None => self.observe(out.try_into().expect("policy input of OBS_DIM values")),
+            Some(h) => out.copy_from_slice(h.input()),
         }
     }
 
@@ -386,7 +436,13 @@ impl DrawerEnv {
                 base.targets(&input, action, &self.limits, &self.cfg, &mut self.targets);
             }
         }
-        self.advance(0)
+        let result = self.advance(0);
+        if let Some(h) = &mut self.history {
+            let mut obs = [0.0; OBS_DIM];
+            self.observer.observe(&self.state, &mut obs);
+            h.push(&obs, action);
+        }
+        result
     }
 
     /// One control step toward absolute joint position targets (7 rad, 2 m),

@@ -12,7 +12,9 @@ use ftc_core::config::TaskConfig;
 use ftc_core::controller::{ik_config_version, IkBaselineConfig};
 use ftc_core::driver::JointLimits;
 use ftc_core::physics::NUM_JOINTS;
-use ftc_core::task::{ActionInterface, ACTION_DIM, OBS_DIM};
+use ftc_core::task::{
+    policy_input_dim, ActionInterface, ACTION_DIM, HISTORY_LAYOUT, MAX_HISTORY_FRAMES,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PolicyError, Result};
@@ -91,8 +93,12 @@ pub struct PolicyContract {
     pub contract_version: String,
     /// `task_version`: see [`task_version_of_file`].
     pub task_version: String,
-    /// `obs_dim`.
+    /// `obs_dim`: the length of the policy's input (the observation, or its history).
     pub obs_dim: usize,
+    /// `history_frames`: frames of memory the input holds
+    /// ([`ftc_core::task::ObservationHistory`]); absent: 0, the observation
+    /// alone (every policy written before memory).
+    pub history_frames: usize,
     /// `action_dim`.
     pub action_dim: usize,
     /// `joint_names`, in action order.
@@ -156,14 +162,16 @@ pub fn obs_layout(cfg: &TaskConfig, limits: &[JointLimits; NUM_JOINTS]) -> ObsLa
 
 /// The contract a trainer writes into the `metadata_props` of a policy it
 /// exports for task `cfg` (task file version `task_version`, robot joint
-/// `limits`), with `trained_with` (how it was trained: a JSON object) as
-/// given. Every value is a string; [`PolicyContract::from_metadata`] reads
+/// `limits`), acting through `interface` on an input of `history_frames`
+/// frames (0: the observation alone), with `trained_with` (how it was
+/// trained: a JSON object) as given. Every value is a string; [`PolicyContract::from_metadata`] reads
 /// them back and [`PolicyContract::check_against`] accepts them for this task.
 pub fn contract_metadata(
     cfg: &TaskConfig,
     limits: &[JointLimits; NUM_JOINTS],
     task_version: &str,
     interface: &ActionInterface,
+    history_frames: usize,
     trained_with: &serde_json::Value,
 ) -> Result<Vec<(String, String)>> {
     let a = &cfg.action;
@@ -180,7 +188,7 @@ pub fn contract_metadata(
     let mut entries = vec![
         ("contract_version", CONTRACT_VERSION.to_owned()),
         ("task_version", task_version.to_owned()),
-        ("obs_dim", OBS_DIM.to_string()),
+        ("obs_dim", policy_input_dim(history_frames).to_string()),
         ("action_dim", ACTION_DIM.to_string()),
         ("joint_names", json_text(&cfg.joint_names().to_vec())),
         ("obs_layout", json_text(&obs_layout(cfg, limits))),
@@ -193,6 +201,10 @@ pub fn contract_metadata(
         ("control_period_s", float_text(cfg.timing.control_dt_s())),
         ("trained_with", trained_with.to_string()),
     ];
+    if history_frames > 0 {
+        entries.push(("history_frames", history_frames.to_string()));
+        entries.push(("history_layout", HISTORY_LAYOUT.to_owned()));
+    }
     if let ActionInterface::Residual(_) = interface {
         let ik = IkBaselineConfig::shipped()?;
         entries.push(("residual_base_config", ik_config_version(&ik)));
@@ -309,6 +321,19 @@ impl PolicyContract {
             contract_version: get("contract_version")?.to_string(),
             task_version: get("task_version")?.to_string(),
             obs_dim: int("obs_dim")?,
+            history_frames: match opt("history_frames") {
+                None => 0,
+                Some(v) => match v.trim().parse::<usize>() {
+                    Ok(k) if (1..=MAX_HISTORY_FRAMES).contains(&k) => k,
+                    _ => {
+                        return Err(bad(
+                            "history_frames",
+                            v,
+                            format!("expected 1 to {MAX_HISTORY_FRAMES} frames"),
+                        ))
+                    }
+                },
+            },
             action_dim: int("action_dim")?,
             joint_names: json("joint_names", get("joint_names")?, &bad)?,
             obs_layout: json("obs_layout", get("obs_layout")?, &bad)?,
@@ -347,11 +372,11 @@ impl PolicyContract {
                 task: task_version.into(),
             });
         }
-        if self.obs_dim != OBS_DIM {
+        if self.obs_dim != self.input_dim() {
             return Err(PolicyError::ObsDim {
                 path: path(),
                 policy: self.obs_dim,
-                task: OBS_DIM,
+                task: self.input_dim(),
             });
         }
         if self.action_dim != ACTION_DIM {
@@ -425,6 +450,12 @@ impl PolicyContract {
         }
         self.check_residual_base()?;
         self.check_layout(cfg)
+    }
+
+    /// The length of the input this task gives a policy with the contract's
+    /// `history_frames` ([`policy_input_dim`]).
+    pub fn input_dim(&self) -> usize {
+        policy_input_dim(self.history_frames)
     }
 
     /// A residual policy's base must run with the IK settings it was
@@ -534,6 +565,7 @@ impl PolicyContract {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ftc_core::task::OBS_DIM;
 
     /// The metadata a trainer writes for the shipped task ([`contract_metadata`],
     /// which `training/ppo.py` gets through the binding).
@@ -544,6 +576,7 @@ mod tests {
             &limits,
             version,
             &ActionInterface::Increment,
+            0,
             &serde_json::json!({"seed": 1}),
         )
         .unwrap()
@@ -556,8 +589,15 @@ mod tests {
             .unwrap()
             .limits();
         let interface = ActionInterface::parse("residual:ik-fault-aware:0.1:0.01").unwrap();
-        let meta =
-            contract_metadata(&cfg, &limits, "task-v", &interface, &serde_json::json!({})).unwrap();
+        let meta = contract_metadata(
+            &cfg,
+            &limits,
+            "task-v",
+            &interface,
+            0,
+            &serde_json::json!({}),
+        )
+        .unwrap();
         let c = PolicyContract::from_metadata(Path::new("p.onnx"), meta.clone()).unwrap();
         assert_eq!(c.action_interface, interface);
         assert_eq!(c.get("action_mapping"), Some(RESIDUAL_ACTION_MAPPING));
@@ -578,6 +618,52 @@ mod tests {
             .collect();
         let c = PolicyContract::from_metadata(Path::new("p.onnx"), old).unwrap();
         assert_eq!(c.action_interface, ActionInterface::Increment);
+    }
+
+    #[test]
+    fn a_policy_with_memory_states_its_frames_and_takes_their_length() {
+        let cfg = TaskConfig::shipped().unwrap();
+        let limits = *ftc_core::task::ObservationModel::new(&cfg)
+            .unwrap()
+            .limits();
+        let meta = contract_metadata(
+            &cfg,
+            &limits,
+            "task-v",
+            &ActionInterface::Increment,
+            8,
+            &serde_json::json!({}),
+        )
+        .unwrap();
+        let c = PolicyContract::from_metadata(Path::new("p.onnx"), meta.clone()).unwrap();
+        assert_eq!((c.history_frames, c.obs_dim, c.input_dim()), (8, 256, 256));
+        assert_eq!(c.get("history_layout"), Some(HISTORY_LAYOUT));
+        c.check_against(&cfg, "task-v").unwrap();
+        // The input length must be the frames', and the frames in range.
+        let e = check(with(&meta, "obs_dim", &OBS_DIM.to_string())).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PolicyError::ObsDim {
+                    policy: 23,
+                    task: 256,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        for bad in ["0", "65", "eight"] {
+            let e = PolicyContract::from_metadata(
+                Path::new("p.onnx"),
+                with(&meta, "history_frames", bad),
+            )
+            .unwrap_err();
+            assert!(e.to_string().contains("history_frames"), "{bad}: {e}");
+        }
+        // A policy without the key sees the observation alone.
+        let c =
+            PolicyContract::from_metadata(Path::new("p.onnx"), good_entries(&cfg, "t")).unwrap();
+        assert_eq!((c.history_frames, c.input_dim()), (0, OBS_DIM));
     }
 
     #[test]
@@ -604,6 +690,7 @@ mod tests {
             &limits,
             "task-v",
             &ActionInterface::Increment,
+            0,
             &serde_json::json!({}),
         )
         .unwrap();

@@ -8,7 +8,10 @@
 //! writes out. The targets start at the measured configuration on `reset`.
 //! A residual policy (`action_interface` `residual:<ik mode>:…` in its
 //! contract) wraps that IK controller instead ([`ResidualBase`]): each step
-//! the base's targets, corrected by the action.
+//! the base's targets, corrected by the action. A policy with memory
+//! (`history_frames` in its contract) sees its last frames
+//! ([`ObservationHistory`], the trainer's layout), which start afresh at
+//! every reset; a new controller (a swapped-in policy) starts with none.
 //!
 //! A refused step (a non-finite measurement, a non-finite action, an
 //! inference error) holds the targets where they were and is counted.
@@ -18,7 +21,9 @@ use std::sync::Arc;
 use ftc_core::config::TaskConfig;
 use ftc_core::controller::{Controller, ControllerInput, ResidualBase};
 use ftc_core::physics::{SceneState, NUM_JOINTS};
-use ftc_core::task::{apply_action, ActionInterface, ObservationModel, ACTION_DIM, OBS_DIM};
+use ftc_core::task::{
+    apply_action, ActionInterface, ObservationHistory, ObservationModel, ACTION_DIM, OBS_DIM,
+};
 
 use crate::error::{PolicyError, Result};
 use crate::onnx_policy::OnnxPolicy;
@@ -42,6 +47,8 @@ pub struct PolicyController {
     /// The IK controller a residual policy corrects.
     residual: Option<Box<ResidualBase>>,
     observer: ObservationModel,
+    /// The policy's memory, when its contract gives it one.
+    history: Option<ObservationHistory>,
     task: Arc<TaskConfig>,
     targets: [f64; NUM_JOINTS],
     obs: [f32; OBS_DIM],
@@ -76,11 +83,16 @@ impl PolicyController {
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default()
         );
+        let history = match policy.contract().history_frames {
+            0 => None,
+            k => Some(ObservationHistory::new(k, task.action.clip)?),
+        };
         Ok(Self {
             name,
             policy,
             residual,
             observer,
+            history,
             task,
             targets: [0.0; NUM_JOINTS],
             obs: [0.0; OBS_DIM],
@@ -126,13 +138,32 @@ impl PolicyController {
     }
 
     /// Runs the network `runs` times on `obs` (to warm it up off the control
-    /// loop); the targets, the base and the last action are untouched.
+    /// loop; a policy with memory sees `obs` in every frame); the targets,
+    /// the base, the history and the last action are untouched.
     pub fn warm_up(&mut self, obs: &[f32; OBS_DIM], runs: usize) -> Result<()> {
         let mut action = [0.0f32; ACTION_DIM];
+        let mut scratch = self.history.clone();
+        let input: &[f32] = match &mut scratch {
+            None => obs,
+            Some(h) => {
+                h.clear();
+                h.push(obs, &action);
+                h.input()
+            }
+        };
         for _ in 0..runs {
-            self.policy.act(obs, &mut action)?;
+            self.policy.act(input, &mut action)?;
         }
         Ok(())
+    }
+
+    /// The policy's input of the last step: the observation, or the history
+    /// ending with it.
+    pub fn last_input(&self) -> &[f32] {
+        match &self.history {
+            None => &self.obs,
+            Some(h) => h.input(),
+        }
     }
 
     /// How the policy's action becomes targets (its contract's).
@@ -145,12 +176,16 @@ impl PolicyController {
         self.residual.as_deref()
     }
 
-    /// One step from an observation already built of `input`: act, then map
-    /// the action onto the targets. On an error the targets are unchanged
-    /// (a residual base has still stepped, so it keeps its own time).
-    fn step_observation(&mut self, input: &ControllerInput, obs: &[f32; OBS_DIM]) -> Result<()> {
+    /// One step from the observation already built of `input` (and pushed
+    /// into the history): act, then map the action onto the targets. On an
+    /// error the targets are unchanged (a residual base has still stepped,
+    /// so it keeps its own time).
+    fn step_observation(&mut self, input: &ControllerInput) -> Result<()> {
         let mut action = [0.0f32; ACTION_DIM];
-        let acted = self.policy.act(obs, &mut action);
+        let acted = match &self.history {
+            None => self.policy.act(&self.obs, &mut action),
+            Some(h) => self.policy.act(h.input(), &mut action),
+        };
         let limits = self.observer.limits();
         match &mut self.residual {
             None => {
@@ -182,6 +217,9 @@ impl Controller for PolicyController {
             base.reset(start);
         }
         self.action = [0.0; ACTION_DIM];
+        if let Some(h) = &mut self.history {
+            h.clear();
+        }
         self.last = StepOutcome::NotStarted;
     }
 
@@ -196,8 +234,12 @@ impl Controller for PolicyController {
         // ObservationModel::observe clamps with f32::clamp, which keeps NaN
         // as NaN, so a non-finite measurement reaches `act`'s check.
         self.observer.observe(&state, &mut self.obs);
-        let obs = self.obs;
-        self.last = match self.step_observation(input, &obs) {
+        if let Some(h) = &mut self.history {
+            // The frame pairs this observation with the action before it,
+            // as the trainer's environment does.
+            h.push(&self.obs, &self.action);
+        }
+        self.last = match self.step_observation(input) {
             Ok(()) => StepOutcome::Applied,
             Err(e) => {
                 self.refused_steps += 1;

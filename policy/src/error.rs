@@ -100,8 +100,11 @@ pub enum PolicyError {
         /// The version of the IK settings in use.
         here: String,
     },
-    /// Observation length differs.
-    #[error("policy {path}: observation length {policy}, the task's is {task}")]
+    /// Input length differs.
+    #[error(
+        "policy {path}: input length {policy}, but the task's observation with the policy's \
+         history_frames gives {task}"
+    )]
     ObsDim {
         /// The file.
         path: PathBuf,
@@ -279,6 +282,14 @@ pub enum PolicyError {
         index: usize,
         /// The value.
         value: f32,
+    },
+    /// An input of another length than the policy takes.
+    #[error("the policy takes {expected} input values, got {found}")]
+    InputLength {
+        /// Values given.
+        found: usize,
+        /// Values the policy takes.
+        expected: usize,
     },
     /// The network returned a NaN or infinity.
     #[error("action[{index}] is not finite ({value})")]

@@ -4,7 +4,8 @@
 //! What `load` refuses, in order (each with its own [`PolicyError`]):
 //! an unreadable, empty, truncated or non-ONNX file; a missing or mismatched
 //! contract ([`PolicyContract::check_against`]); a graph whose one input is
-//! not float32 `[batch or 1, 23]` or whose one output is not float32
+//! not float32 `[batch or 1, N]` (N = the contract's input length: 23, or
+//! its history's `frames × 32`) or whose one output is not float32
 //! `[batch or 1, 9]` (checked on the declared shapes *and* on what tract
 //! infers once the input is pinned: a model with a symbolic batch and the
 //! wrong width would otherwise load and fail only when run, docs/facts.md §7); a
@@ -22,7 +23,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ftc_core::config::TaskConfig;
-use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use ftc_core::task::ACTION_DIM;
 use sha2::{Digest, Sha256};
 use tract_onnx::pb;
 use tract_onnx::prelude::*;
@@ -36,8 +37,8 @@ pub const PROBE_TOLERANCE: f32 = 1e-5;
 type Plan = TypedRunnableModel;
 type State = TypedSimpleState;
 
-/// A checked, optimised policy network: 23 observations in, 9 actions in
-/// [-1, 1] out, batch 1.
+/// A checked, optimised policy network: its input (23 observations, or the
+/// history of its contract) in, 9 actions in [-1, 1] out, batch 1.
 ///
 /// `Clone` shares the optimised plan and gives the clone its own run state
 /// (one per controller; the evaluation runs one per worker thread).
@@ -51,7 +52,7 @@ pub struct OnnxPolicy {
     output_name: String,
     plan: Arc<Plan>,
     state: State,
-    /// The input tensor `[1, 23]`, written in place each call while tract
+    /// The input tensor `[1, N]`, written in place each call while tract
     /// holds no other reference to it.
     input: Arc<Tensor>,
 }
@@ -109,20 +110,21 @@ fn tract_err<'a>(
     }
 }
 
-/// The probe observations: each must give a finite action within [-1, 1].
-fn probes(cfg: &TaskConfig) -> [(&'static str, [f32; OBS_DIM]); 5] {
+/// The probe inputs of `dim` values: each must give a finite action within [-1, 1].
+fn probes(cfg: &TaskConfig, dim: usize) -> [(&'static str, Vec<f32>); 5] {
     let clip = cfg.observation.clip as f32;
+    let of = |f: &dyn Fn(usize) -> f32| (0..dim).map(f).collect::<Vec<f32>>();
     [
-        ("zeros", [0.0; OBS_DIM]),
-        ("ones", [1.0; OBS_DIM]),
-        ("minus_ones", [-1.0; OBS_DIM]),
+        ("zeros", vec![0.0; dim]),
+        ("ones", vec![1.0; dim]),
+        ("minus_ones", vec![-1.0; dim]),
         (
             "alternating_clip",
-            std::array::from_fn(|i| if i % 2 == 0 { clip } else { -clip }),
+            of(&|i| if i % 2 == 0 { clip } else { -clip }),
         ),
         (
             "ramp",
-            std::array::from_fn(|i| -1.0 + 2.0 * i as f32 / (OBS_DIM - 1) as f32),
+            of(&|i| -1.0 + 2.0 * i as f32 / (dim.max(2) - 1) as f32),
         ),
     ]
 }
@@ -281,10 +283,14 @@ fn decode_model(path: &Path, onnx: &tract_onnx::Onnx, bytes: &[u8]) -> Result<pb
     }
 }
 
-/// The graph's one input `[batch, 23]` and one output `[batch, 9]` of f32,
-/// as declared, by name; also refuses an output nothing produces and a
-/// non-finite weight.
-fn check_interface(path: &Path, graph: &pb::GraphProto) -> Result<(String, String)> {
+/// The graph's one input `[batch, input_dim]` and one output `[batch, 9]`
+/// of f32, as declared, by name; also refuses an output nothing produces and
+/// a non-finite weight.
+fn check_interface(
+    path: &Path,
+    graph: &pb::GraphProto,
+    input_dim: usize,
+) -> Result<(String, String)> {
     // The declared inputs and outputs (older exporters list the
     // initializers among the inputs too).
     let inits: std::collections::HashSet<&str> =
@@ -303,7 +309,7 @@ fn check_interface(path: &Path, graph: &pb::GraphProto) -> Result<(String, Strin
             });
         }
     }
-    check_declared(path, "input", inputs[0], OBS_DIM)?;
+    check_declared(path, "input", inputs[0], input_dim)?;
     check_declared(path, "output", &graph.output[0], ACTION_DIM)?;
     let input_name = inputs[0].name.clone();
     let output_name = graph.output[0].name.clone();
@@ -339,13 +345,14 @@ fn check_interface(path: &Path, graph: &pb::GraphProto) -> Result<(String, Strin
     Ok((input_name, output_name))
 }
 
-/// tract's plan of the model, typed with its input pinned to `[1, 23]`,
+/// tract's plan of the model, typed with its input pinned to `[1, input_dim]`,
 /// refused unless what tract infers for the output is f32 `[1, 9]`.
 fn plan_model(
     path: &Path,
     onnx: &tract_onnx::Onnx,
     proto: &pb::ModelProto,
     output_name: &str,
+    input_dim: usize,
 ) -> Result<Arc<Plan>> {
     let dir = path.parent().and_then(Path::to_str);
     let parsed = unpanicked(path, "parsing the graph", || onnx.parse(proto, dir))?;
@@ -358,11 +365,11 @@ fn plan_model(
     }
     let typed = unpanicked(
         path,
-        "typing the graph with its input pinned to [1, 23]",
+        "typing the graph with its input pinned to [1, N]",
         || {
             parsed
                 .model
-                .with_input_fact(0, f32::fact([1, OBS_DIM]).into())?
+                .with_input_fact(0, f32::fact([1, input_dim]).into())?
                 .into_typed()
         },
     )?;
@@ -383,7 +390,7 @@ fn plan_model(
             path: path.to_path_buf(),
             what: "output",
             name: output_name.to_owned(),
-            found: format!("{:?} (inferred for input [1, 23])", out.shape),
+            found: format!("{:?} (inferred for input [1, {input_dim}])", out.shape),
             expected: format!("[1, {ACTION_DIM}]"),
         });
     }
@@ -416,13 +423,15 @@ impl OnnxPolicy {
         )?;
         contract.check_against(cfg, task_version)?;
         let graph = proto.graph.as_ref().expect("checked by decode_model");
-        let (input_name, output_name) = check_interface(path, graph)?;
-        let plan = plan_model(path, &onnx, &proto, &output_name)?;
+        let input_dim = contract.input_dim();
+        let (input_name, output_name) = check_interface(path, graph, input_dim)?;
+        let plan = plan_model(path, &onnx, &proto, &output_name, input_dim)?;
         let state = plan
             .spawn()
             .map_err(tract_err(path, "creating the run state"))?;
         let input = Arc::new(
-            Tensor::zero::<f32>(&[1, OBS_DIM]).map_err(tract_err(path, "allocating the input"))?,
+            Tensor::zero::<f32>(&[1, input_dim])
+                .map_err(tract_err(path, "allocating the input"))?,
         );
         let mut policy = Self {
             path: path.to_path_buf(),
@@ -445,7 +454,7 @@ impl OnnxPolicy {
     fn run_probes(&mut self, cfg: &TaskConfig) -> Result<()> {
         let mut action = [0.0f32; ACTION_DIM];
         let path = self.path.clone();
-        for (probe, obs) in probes(cfg) {
+        for (probe, obs) in probes(cfg, self.input_dim()) {
             let bad = |index: usize, value: f32| PolicyError::Probe {
                 path: path.clone(),
                 probe,
@@ -473,9 +482,16 @@ impl OnnxPolicy {
         Ok(())
     }
 
-    /// Runs the network on one observation, writing the action (in [-1, 1]
-    /// for a policy that passed `load`'s probes) into `out`.
+    /// Length of the input [`OnnxPolicy::act`] takes: 23, or the history's.
+    pub fn input_dim(&self) -> usize {
+        self.contract.input_dim()
+    }
+
+    /// Runs the network on one input ([`OnnxPolicy::input_dim`] values: the
+    /// observation, or the history ending with it), writing the action (in
+    /// [-1, 1] for a policy that passed `load`'s probes) into `out`.
     ///
+    /// An input of another length is refused ([`PolicyError::InputLength`]).
     /// A non-finite observation is refused before it reaches tract
     /// ([`PolicyError::ObservationNotFinite`]); a non-finite action is
     /// refused too ([`PolicyError::ActionNotFinite`]). On an error `out` is
@@ -485,7 +501,13 @@ impl OnnxPolicy {
     /// still allocates each operator's output tensor and its `Arc` on every
     /// run (for the 23→512→256→9 MLP a handful of small buffers; see the
     /// crate's `allocations` test for the count).
-    pub fn act(&mut self, obs: &[f32; OBS_DIM], out: &mut [f32; ACTION_DIM]) -> Result<()> {
+    pub fn act(&mut self, obs: &[f32], out: &mut [f32; ACTION_DIM]) -> Result<()> {
+        if obs.len() != self.input_dim() {
+            return Err(PolicyError::InputLength {
+                found: obs.len(),
+                expected: self.input_dim(),
+            });
+        }
         if let Some(index) = obs.iter().position(|v| !v.is_finite()) {
             return Err(PolicyError::ObservationNotFinite {
                 index,
@@ -497,7 +519,8 @@ impl OnnxPolicy {
         };
         if Arc::get_mut(&mut self.input).is_none() {
             // tract kept a reference from the last run: start a fresh buffer.
-            self.input = Arc::new(Tensor::zero::<f32>(&[1, OBS_DIM]).map_err(inference)?);
+            let dim = self.input_dim();
+            self.input = Arc::new(Tensor::zero::<f32>(&[1, dim]).map_err(inference)?);
         }
         let input = Arc::get_mut(&mut self.input).expect("the input tensor is exclusive here");
         input

@@ -169,3 +169,58 @@ fn a_zero_residual_policy_is_its_base_ik_in_the_scene() {
         "the residual policy left its base's path"
     );
 }
+
+/// A policy with memory sees, step by step, the input the trainer's
+/// environment builds (`DrawerEnv::observe_policy_input`, the same
+/// `ObservationHistory`), and its targets follow the environment's; a reset
+/// forgets the past on both sides.
+#[test]
+fn a_policy_with_memory_sees_what_the_trainer_env_gives_it() {
+    use ftc_core::env::FaultPlan;
+    use ftc_core::fault::Scenario;
+
+    let cfg = Arc::new(TaskConfig::shipped().unwrap());
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/memory.onnx");
+    let policy = OnnxPolicy::load(path, &cfg, FIXTURE_TASK_VERSION).unwrap();
+    assert_eq!(policy.contract().history_frames, 4);
+    assert_eq!(policy.input_dim(), 128);
+    let mut c = PolicyController::new(policy, Arc::clone(&cfg)).unwrap();
+    let mut env = DrawerEnv::new(Arc::clone(&cfg)).unwrap();
+    let names = cfg.joint_names();
+    env.set_fault_plan(FaultPlan::Scenario(
+        Scenario::load_named("permanent", &names).unwrap(),
+    ));
+    env.set_history_frames(4).unwrap();
+    let mut trainer_input = vec![0.0f32; env.policy_input_dim()];
+    for seed in [3, 8] {
+        env.reset(seed);
+        c.reset(&env.state().position);
+        for step in 0..40 {
+            env.observe_policy_input(&mut trainer_input);
+            let s = *env.state();
+            let input = ControllerInput {
+                step: env.step_index(),
+                time_s: env.time(),
+                position: &s.position,
+                velocity: &s.velocity,
+                drawer_position: s.drawer_position,
+                drawer_velocity: s.drawer_velocity,
+                oracle_faults: None,
+            };
+            let mut targets = [0.0; 9];
+            c.update(&input, &mut targets);
+            assert_eq!(
+                c.last_input(),
+                &trainer_input[..],
+                "seed {seed} step {step}"
+            );
+            let action = *c.last_action();
+            if step > 0 {
+                assert_ne!(action, [0.0; 9], "the fixture acts");
+            }
+            env.step_action(&action);
+            assert_eq!(env.targets(), c.targets(), "seed {seed} step {step}");
+        }
+    }
+    assert_eq!(c.refused_steps(), 0);
+}

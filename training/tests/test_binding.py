@@ -42,6 +42,29 @@ def test_same_seed_same_actions_same_observations():
     assert not np.array_equal(other, runs[0][0])
 
 
+def test_a_history_stacks_observations_with_the_action_before_each():
+    """history_frames=3: each row is 3 frames of (23 observations, the 9 actions before them), newest
+    first; a reset fills every frame with its first observation and zero actions."""
+    plain = ftc_env.VecEnv(2, seed=5, faults="none")
+    env = ftc_env.VecEnv(2, seed=5, faults="none", history_frames=3)
+    assert env.history_frames == 3 and env.info()["obs_dim"] == 96 and env.info()["observation_dim"] == 23
+    first, obs0 = env.reset(5), plain.reset(5)
+    frames = first.reshape(2, 3, 32)
+    for f in range(3):
+        np.testing.assert_array_equal(frames[:, f, :23], obs0)
+        assert not frames[:, f, 23:].any()
+    a = np.full((2, 9), 0.5, np.float32)
+    a[:, 0] = 3.0  # stored clipped to action_clip, as the mapping reads it
+    obs1 = plain.step(a)[0]
+    frames = env.step(a)[0].reshape(2, 3, 32)
+    np.testing.assert_array_equal(frames[:, 0, :23], obs1)
+    np.testing.assert_array_equal(frames[:, 0, 23:], np.clip(a, -1.0, 1.0))
+    np.testing.assert_array_equal(frames[:, 1, :23], obs0)
+    assert not frames[:, 1, 23:].any()
+    with pytest.raises(ValueError, match="history_frames"):
+        ftc_env.VecEnv(1, history_frames=65)
+
+
 def test_episodes_end_and_report_statistics():
     env = ftc_env.VecEnv(2, seed=0, faults="permanent")
     env.reset(0)

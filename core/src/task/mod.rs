@@ -4,6 +4,7 @@
 //! config, so the nodes, the evaluation and the trainer all share them.
 
 mod action;
+mod history;
 mod observation;
 mod observation_model;
 mod reward;
@@ -11,6 +12,9 @@ mod stats;
 mod version;
 
 pub use action::{apply_action, apply_residual, ActionInterface, ResidualAction, ACTION_DIM};
+pub use history::{
+    policy_input_dim, ObservationHistory, FRAME_DIM, HISTORY_LAYOUT, MAX_HISTORY_FRAMES,
+};
 pub use observation::{build_observation, ObservationTerm, TaskFrames, OBS_DIM, OBS_TERMS};
 pub use observation_model::ObservationModel;
 pub use reward::{compute_reward, is_grasping, RewardTerms};

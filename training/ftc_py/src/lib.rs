@@ -145,7 +145,9 @@ fn info_dict<'py>(
     version: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("obs_dim", OBS_DIM)?;
+    d.set_item("obs_dim", env.policy_input_dim())?;
+    d.set_item("observation_dim", OBS_DIM)?;
+    d.set_item("history_frames", env.history_frames())?;
     d.set_item("action_dim", ACTION_DIM)?;
     d.set_item("privileged_dim", PRIVILEGED_FEATURES)?;
     d.set_item("reward_terms", TERM_NAMES.to_vec())?;
@@ -186,17 +188,20 @@ fn info_dict<'py>(
 
 /// The task's constants without building a batch: dims, timing, joint names
 /// and limits, observation and action scales, reward term names, the paper's
-/// scenario names and `task_version` (see the module docs).
+/// scenario names and `task_version` (see the module docs); `obs_dim` is the
+/// policy input's length with `history_frames` frames of memory.
 #[pyfunction]
-#[pyo3(signature = (reward = "paper", task = None))]
+#[pyo3(signature = (reward = "paper", task = None, history_frames = 0))]
 fn task_info<'py>(
     py: Python<'py>,
     reward: &str,
     task: Option<PathBuf>,
+    history_frames: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let path = task_path(task);
     let cfg = Arc::new(load_config(&path, reward)?);
-    let env = DrawerEnv::new(Arc::clone(&cfg)).map_err(py_err)?;
+    let mut env = DrawerEnv::new(Arc::clone(&cfg)).map_err(py_err)?;
+    env.set_history_frames(history_frames).map_err(py_err)?;
     info_dict(py, &cfg, &env, &task_version_of(&path)?)
 }
 
@@ -207,15 +212,19 @@ fn task_info<'py>(
 /// faults, env steps, seed, commit, command); it is stored as given. The
 /// runtime (`ftc_policy::PolicyContract`) reads the same keys back, so the
 /// layout, scales and version are defined once, in Rust. `action_interface`
-/// is the trainer's env's (`VecEnv.action_interface`).
+/// is the trainer's env's (`VecEnv.action_interface`), and `history_frames`
+/// its memory (`VecEnv.history_frames`; 0: the observation alone).
 #[pyfunction]
-#[pyo3(signature = (trained_with, reward = "paper", task = None, action_interface = "increment"))]
+#[pyo3(signature = (
+    trained_with, reward = "paper", task = None, action_interface = "increment", history_frames = 0
+))]
 fn policy_contract<'py>(
     py: Python<'py>,
     trained_with: &str,
     reward: &str,
     task: Option<PathBuf>,
     action_interface: &str,
+    history_frames: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let interface = ActionInterface::parse(action_interface).map_err(py_err)?;
     let trained_with: serde_json::Value = serde_json::from_str(trained_with)
@@ -230,9 +239,15 @@ fn policy_contract<'py>(
     let env = DrawerEnv::new(Arc::clone(&cfg)).map_err(py_err)?;
     let version = task_version_of(&path)?;
     let d = PyDict::new(py);
-    let entries =
-        ftc_policy::contract_metadata(&cfg, env.limits(), &version, &interface, &trained_with)
-            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let entries = ftc_policy::contract_metadata(
+        &cfg,
+        env.limits(),
+        &version,
+        &interface,
+        history_frames,
+        &trained_with,
+    )
+    .map_err(|e| PyValueError::new_err(e.to_string()))?;
     for (k, v) in entries {
         d.set_item(k, v)?;
     }
@@ -257,7 +272,10 @@ fn task_version(task: Option<PathBuf>) -> PyResult<String> {
 /// `task`: a task file (default the shipped `assets/task.yaml`); `autoreset`:
 /// `"same_step"` (an ended episode restarts in the step that ended it) or
 /// `"next_step"` (in the next step, whose action is ignored), gymnasium's two
-/// modes; `fault_joint`/`fault_model`: see [`VecEnv::set_faults`].
+/// modes; `fault_joint`/`fault_model`: see [`VecEnv::set_faults`];
+/// `action_interface`: see [`VecEnv::action_interface`]; `history_frames`:
+/// the policy's memory (0: the observation alone; k: the last k frames of
+/// observation and previous action, newest first, `ftc_core::task::ObservationHistory`).
 #[pyclass(module = "ftc_env")]
 struct VecEnv {
     env: BatchedEnv,
@@ -273,9 +291,10 @@ impl VecEnv {
     }
 
     fn obs_array<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f32>>> {
-        let mut obs = vec![0.0f32; self.n() * OBS_DIM];
+        let dim = self.env.input_dim();
+        let mut obs = vec![0.0f32; self.n() * dim];
         self.env.observe(&mut obs).map_err(py_err)?;
-        PyArray1::from_vec(py, obs).reshape([self.n(), OBS_DIM])
+        PyArray1::from_vec(py, obs).reshape([self.n(), dim])
     }
 }
 
@@ -285,7 +304,7 @@ impl VecEnv {
     #[pyo3(signature = (
         num_envs, seed = 0, faults = "paper", reward = "paper", task = None,
         autoreset = "same_step", fault_joint = None, fault_model = None,
-        action_interface = "increment"
+        action_interface = "increment", history_frames = 0
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -299,6 +318,7 @@ impl VecEnv {
         fault_joint: Option<&str>,
         fault_model: Option<&str>,
         action_interface: &str,
+        history_frames: usize,
     ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be ≥ 1"));
@@ -314,6 +334,7 @@ impl VecEnv {
             .detach(move || {
                 let mut env = BatchedEnv::new(c, num_envs, plan, seed)?;
                 env.set_action_interface(interface)?;
+                env.set_history_frames(history_frames)?;
                 Ok::<_, CoreError>(env)
             })
             .map_err(py_err)?;
@@ -346,6 +367,13 @@ impl VecEnv {
     #[getter]
     fn action_interface(&self) -> String {
         self.env.action_interface().spec()
+    }
+
+    /// Frames of the policy's memory in each observation (0: the 23
+    /// observation values alone; k: `k × 32` values, newest frame first).
+    #[getter]
+    fn history_frames(&self) -> usize {
+        self.env.history_frames()
     }
 
     /// The autoreset mode: `"same_step"` or `"next_step"`.
@@ -387,7 +415,8 @@ impl VecEnv {
     }
 
     /// Resets every environment from `seed` (episode counters from 0, pending
-    /// statistics dropped); returns the observations, float32 [n, 23].
+    /// statistics dropped); returns the observations, float32 [n, obs_dim]
+    /// (`info()["obs_dim"]`: 23, or the history's).
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
@@ -398,7 +427,7 @@ impl VecEnv {
         self.obs_array(py)
     }
 
-    /// The current observations, float32 [n, 23].
+    /// The current observations, float32 [n, obs_dim].
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, numpy::PyArray2<f32>>> {
         self.obs_array(py)
     }
@@ -424,8 +453,8 @@ impl VecEnv {
     ///   success is not a true terminal (the trainer bootstraps its value, or
     ///   the agent learns to hover and farm the opening reward);
     /// - `success` bool [n]: of those, the ones ended by success;
-    /// - obs float32 [n, 23]: after the step (same_step: of the new episode
-    ///   where one ended); final_obs float32 [n, 23]: the last observation of
+    /// - obs float32 [n, obs_dim]: after the step (same_step: of the new episode
+    ///   where one ended); final_obs float32 [n, obs_dim]: the last observation of
     ///   an ended episode, else equal to obs; reward float32 [n];
     ///   privileged float32 [n, 8] (after the step and any reset); terms
     ///   float32 [n, 8] (columns as `info()["reward_terms"]`);
@@ -471,14 +500,15 @@ impl VecEnv {
             e => py_err(e),
         })?;
         let o = &self.out;
+        let dim = self.env.input_dim();
         let flags = |f: &dyn Fn(usize) -> bool| PyArray1::from_vec(py, (0..n).map(f).collect());
         Ok((
-            PyArray1::from_slice(py, &o.obs).reshape([n, OBS_DIM])?,
+            PyArray1::from_slice(py, &o.obs).reshape([n, dim])?,
             PyArray1::from_slice(py, &o.reward),
             flags(&|i| o.terminated(i)),
             flags(&|i| o.truncated(i)),
             flags(&|i| o.success[i] != 0),
-            PyArray1::from_slice(py, &o.final_obs).reshape([n, OBS_DIM])?,
+            PyArray1::from_slice(py, &o.final_obs).reshape([n, dim])?,
             PyArray1::from_slice(py, &o.privileged).reshape([n, PRIVILEGED_FEATURES])?,
             PyArray1::from_slice(py, &o.terms).reshape([n, REWARD_TERMS])?,
             flags(&|i| o.reset[i] != 0),

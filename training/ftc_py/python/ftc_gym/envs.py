@@ -114,6 +114,7 @@ class PandaDrawerVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
         action_interface: str = "increment",
+        history_frames: int = 0,
     ):
         # Accepted and kept (Stable-Baselines3's make_vec_env asks for "rgb_array" by default); render()
         # says there is nothing to render.
@@ -121,9 +122,13 @@ class PandaDrawerVectorEnv(VectorEnv):
         mode = AutoresetMode(autoreset_mode)
         self.env = ftc_env.VecEnv(num_envs, seed=seed, faults=faults, reward=reward, task=task,
                                   autoreset=_autoreset_name(mode), fault_joint=fault_joint,
-                                  fault_model=fault_model, action_interface=action_interface)
+                                  fault_model=fault_model, action_interface=action_interface,
+                                  history_frames=history_frames)
         # How actions become joint targets: `increment` or `residual:<ik mode>:<arm rad>:<finger m>`.
         self.action_interface = self.env.action_interface
+        # The policy's memory: 0, the 23 observation values; k, the last k frames of observation and
+        # previous action (32 values each), newest first.
+        self.history_frames = self.env.history_frames
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}
         self.task_info = self.env.info()
         self.num_envs = num_envs
@@ -221,10 +226,10 @@ class PandaDrawerEnv(gym.Env):
 
     def __init__(self, *, faults: str = "paper", reward: str = "paper", task: str | None = None,
                  fault_joint: str | None = None, fault_model: str | None = None, render_mode: str | None = None,
-                 action_interface: str = "increment"):
+                 action_interface: str = "increment", history_frames: int = 0):
         self._vec = PandaDrawerVectorEnv(1, faults=faults, reward=reward, task=task, fault_joint=fault_joint,
                                          fault_model=fault_model, render_mode=render_mode,
-                                         action_interface=action_interface)
+                                         action_interface=action_interface, history_frames=history_frames)
         self.observation_space = self._vec.single_observation_space
         self.action_space = self._vec.single_action_space
         self.state_space = self._vec.single_state_space
