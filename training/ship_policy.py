@@ -71,6 +71,13 @@ def ship(run: Path, name: str, which: str, evaluation: Path | None) -> dict:
                                           "residual_base_config", "control_period_s") if k in meta},
         "trained_with": trained_with,
     }
+    last = run / "policy.onnx"
+    if which == "best" and last.exists():
+        # The run went on past the best iterate: what the whole command cost.
+        whole = json.loads({p.key: p.value for p in onnx.load(str(last)).metadata_props}["trained_with"])
+        record["run_env_steps"] = whole.get("env_steps")
+        record["run_wall_s"] = whole.get("wall_s")
+        record["run_iterations"] = whole.get("iterations")
     csv = run / "progress.csv"
     if csv.exists():
         shutil.copyfile(csv, REPO / "policies" / f"{name}_training.csv")

@@ -23,9 +23,11 @@
 # (the default target) moves the mean by ~0.1 sigma and the learning rate
 # collapsed to 3e-5 in a first try, so the KL target here is 0.03.
 #
-# Writes training/runs/default_s$SEED/. `training/ship_policy.py` copies its
-# best.onnx to policies/default.onnx with the metadata JSON (refused from a
-# dirty tree).
+# Writes training/runs/default_s$SEED/. `training/ship_policy.py RUN --which
+# best` copies its best.onnx (the one evaluated below) to policies/default.onnx
+# with the metadata JSON (refused from a dirty tree). On the QP base the best
+# iterate comes early: later ones lose episodes to cartesian reflexes
+# (docs/policy.md), so the last iterate is not the one shipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-.venv/bin/python}

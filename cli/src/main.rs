@@ -509,13 +509,13 @@ const DEMO_ACTS: [(&str, &str, &str); 4] = [
         "permanent",
     ),
     (
-        "3. The shipped PPO policy (policies/default.onnx: corrections of the fault-aware IK's targets, trained with faults on every joint; the fault stays hidden from it), same fault",
+        "3. The shipped PPO policy (policies/default.onnx: corrections of the QP IK's targets, with a memory of its last 4 observations and actions, trained with faults on every joint; the fault stays hidden from it), same fault",
         "policy",
         "permanent",
     ),
     (
-        "4. For comparison, the fault-aware IK (detects the stuck joint from its own tracking error and drops its Jacobian column), same fault",
-        "ik-fault-aware",
+        "4. For comparison, the policy's base alone: the QP IK with its own fault detector (finds the stuck joint from its tracking error and plans the grasp without it), same fault",
+        "ik-qp-fault-aware",
         "permanent",
     ),
 ];
@@ -598,9 +598,9 @@ fn demo_verdict(opened: &[bool], seed: u64) -> Result<()> {
         (true, _) => println!("Unexpected: the paper's IK opened the drawer with panda_joint3 stuck (the paper found it cannot)."),
     }
     if opened[3] {
-        println!("The fault-aware IK, which looks for the failed joint itself (and is the base the policy corrects), opens it.");
+        println!("The QP IK with its own fault detector, the base the policy corrects, opens it.");
     } else {
-        println!("The fault-aware IK did not open it with this seed.");
+        println!("The QP IK with its own fault detector did not open it with this seed.");
     }
     Ok(())
 }

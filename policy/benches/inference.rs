@@ -11,6 +11,10 @@
 //! calls (what a 60 Hz control loop cares about is the tail).
 //!
 //!     FTC_BENCH_POLICY=path/to/mlp.onnx cargo bench -p ftc-policy --bench inference
+//!
+//! Any policy file of the shipped task runs here (`policies/default.onnx`
+//! too): the inputs have the policy's own length (23, or its history's
+//! `frames × 32`). Only the network is timed, not a residual policy's base.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -18,7 +22,7 @@ use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ftc_core::config::TaskConfig;
-use ftc_core::task::{ACTION_DIM, OBS_DIM};
+use ftc_core::task::ACTION_DIM;
 use ftc_policy::{task_version_of_file, OnnxPolicy};
 
 fn policy_path() -> PathBuf {
@@ -30,18 +34,20 @@ fn policy_path() -> PathBuf {
         })
 }
 
-/// Fixed-seed observations in the observation's range (a small LCG, so the
-/// bench needs no RNG crate).
-fn observations(n: usize) -> Vec<[f32; OBS_DIM]> {
+/// Fixed-seed inputs of `dim` values in the observation's range (a small
+/// LCG, so the bench needs no RNG crate).
+fn observations(n: usize, dim: usize) -> Vec<Vec<f32>> {
     let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
     (0..n)
         .map(|_| {
-            std::array::from_fn(|_| {
-                s = s
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
-            })
+            (0..dim)
+                .map(|_| {
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+                })
+                .collect()
         })
         .collect()
 }
@@ -70,7 +76,7 @@ fn bench(c: &mut Criterion) {
         t.elapsed().as_secs_f64() * 1e3,
         &policy.sha256()[..16]
     );
-    let obs = observations(1024);
+    let obs = observations(1024, policy.input_dim());
     let mut out = [0.0f32; ACTION_DIM];
 
     // Individually timed calls for the tail.

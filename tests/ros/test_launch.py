@@ -260,11 +260,11 @@ def test_the_demo_runs_four_acts_over_the_graph(ftc) -> None:
     )
     assert proc.returncode == 0, f"stdout:\n{proc.stdout}\nstderr:\n{proc.stderr}"
     outcomes = re.findall(r"→ drawer (OPENED|NOT opened)", proc.stdout)
-    # Acts 1 and 2 are the paper's finding; acts 3 (the shipped policy) and 4 (the
-    # fault-aware IK) are whatever they do in-process for the same seed (the graph must not
-    # change it).
+    # Acts 1 and 2 are the paper's finding; acts 3 (the shipped policy) and 4 (its base, the
+    # QP IK with its own detector) are whatever they do in-process for the same seed (the graph
+    # must not change it).
     want3 = in_process_outcome(exe, SHIPPED_POLICY)
-    want4 = in_process_outcome(exe, "ik-fault-aware")
+    want4 = in_process_outcome(exe, "ik-qp-fault-aware")
     assert outcomes == ["OPENED", "NOT opened", want3, want4], proc.stdout
     assert "PPO policy" in proc.stdout, proc.stdout
     domains = re.findall(r"graph: domain (\d+), lockstep", proc.stdout)

@@ -276,3 +276,30 @@ def test_endpoints_announce_the_type_hash_rosidl_gives(probe: Probe, rust_node: 
     )
     subs = [s for s in probe.node.get_subscriptions_info_by_topic("/panda_sim/commands") if s.node_name == NODE]
     assert all(str(s.topic_type_hash).startswith("RIHS01_") for s in subs), subs
+
+
+def test_the_client_librarys_own_endpoints_announce_their_type_hash(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    """The endpoints ros2-client makes for every node (its parameter services, `/parameter_events`,
+    `/rosout`) announce rosidl's hash too; before the fix in third_party/ros2-client they said none, and
+    `ros2 topic info -v` showed `INVALID`."""
+    start(rust_node, probe)
+    for topic, ros_type in [
+        ("/parameter_events", "rcl_interfaces/msg/ParameterEvent"),
+        ("/rosout", "rcl_interfaces/msg/Log"),
+    ]:
+        assert probe.spin_until(
+            lambda topic=topic: any(p.node_name == NODE for p in probe.node.get_publishers_info_by_topic(topic)),
+            10.0,
+        ), topic
+        ours = [p for p in probe.node.get_publishers_info_by_topic(topic) if p.node_name == NODE]
+        assert {str(p.topic_type_hash) for p in ours} == {rosidl_hash(ros_type)}, (topic, ours)
+    # A service's request reader and reply writer, under their DDS names.
+    request, reply = f"rq/{NODE}/get_parametersRequest", f"rr/{NODE}/get_parametersReply"
+    assert probe.spin_until(
+        lambda: any(s.node_name == NODE for s in probe.node.get_subscriptions_info_by_topic(request, no_mangle=True)),
+        10.0,
+    ), request
+    expected = rosidl_hash("rcl_interfaces/srv/GetParameters")
+    readers = [s for s in probe.node.get_subscriptions_info_by_topic(request, no_mangle=True) if s.node_name == NODE]
+    writers = [p for p in probe.node.get_publishers_info_by_topic(reply, no_mangle=True) if p.node_name == NODE]
+    assert {str(e.topic_type_hash) for e in readers + writers} == {expected}, (readers, writers)

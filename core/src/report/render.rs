@@ -165,8 +165,8 @@ impl Report {
                   where the row only repeats the `no_fault` or `permanent` episode of the same seed:\n\n";
             self.finished_before_lines(&mut s, &paper, |k| self.cells[k].scenario.clone());
             s += "\n### Detail: how the drawer was opened (paper's scenarios)\n\n";
-            s += "Grasped = share of the successes opened with both fingers around the handle for ≥ 90 % of the drawer's travel; peak EE = highest hand (TCP) speed, m/s; peak joint = highest joint speed / its limit.\n\n";
-            s += "| scenario | controller | success % [95 % CI] | completion | grasped % | peak EE m/s | peak joint / limit |\n|---|---|---|---|---|---|---|\n";
+            s += "Grasped = share of the successes opened with both fingers around the handle for ≥ 90 % of the drawer's travel; peak TCP = highest hand (TCP) speed measured at the physics rate, m/s (the Panda's limit: 1.7); peak joint = highest measured joint speed / its limit.\n\n";
+            s += "| scenario | controller | success % [95 % CI] | completion | grasped % | peak TCP m/s | peak joint / limit |\n|---|---|---|---|---|---|---|\n";
             for &k in &paper {
                 for r in &self.runs {
                     let res = &r.results[k];
@@ -179,7 +179,7 @@ impl Report {
                         mark(&r.comparisons[k]),
                         res.completion_text(" s"),
                         res.grasped_percent(),
-                        res.peak_ee_speed,
+                        res.strict.peak_tcp_speed,
                         res.peak_joint_speed_ratio
                     )
                     .ok();
