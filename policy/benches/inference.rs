@@ -102,7 +102,7 @@ fn bench(c: &mut Criterion) {
     );
 
     let mut i = 0;
-    c.bench_function("tract_act_mlp_23_512_256_9_batch1", |b| {
+    c.bench_function("tract_act_batch1", |b| {
         b.iter(|| {
             i = (i + 1) % obs.len();
             policy.act(black_box(&obs[i]), &mut out).unwrap();

@@ -570,34 +570,26 @@ mod tests {
     /// The metadata a trainer writes for the shipped task ([`contract_metadata`],
     /// which `training/ppo.py` gets through the binding).
     pub(crate) fn good_entries(cfg: &TaskConfig, version: &str) -> Vec<(String, String)> {
+        entries_for(cfg, version, &ActionInterface::Increment, 0)
+    }
+
+    /// The same for a policy acting through `interface` on `frames` frames of memory.
+    fn entries_for(
+        cfg: &TaskConfig,
+        version: &str,
+        interface: &ActionInterface,
+        frames: usize,
+    ) -> Vec<(String, String)> {
         let limits = *ftc_core::task::ObservationModel::new(cfg).unwrap().limits();
-        contract_metadata(
-            cfg,
-            &limits,
-            version,
-            &ActionInterface::Increment,
-            0,
-            &serde_json::json!({"seed": 1}),
-        )
-        .unwrap()
+        let trained_with = serde_json::json!({"seed": 1});
+        contract_metadata(cfg, &limits, version, interface, frames, &trained_with).unwrap()
     }
 
     #[test]
     fn a_residual_contract_names_its_base_and_refuses_other_ik_settings() {
         let cfg = TaskConfig::shipped().unwrap();
-        let limits = *ftc_core::task::ObservationModel::new(&cfg)
-            .unwrap()
-            .limits();
         let interface = ActionInterface::parse("residual:ik-fault-aware:0.1:0.01").unwrap();
-        let meta = contract_metadata(
-            &cfg,
-            &limits,
-            "task-v",
-            &interface,
-            0,
-            &serde_json::json!({}),
-        )
-        .unwrap();
+        let meta = entries_for(&cfg, "task-v", &interface, 0);
         let c = PolicyContract::from_metadata(Path::new("p.onnx"), meta.clone()).unwrap();
         assert_eq!(c.action_interface, interface);
         assert_eq!(c.get("action_mapping"), Some(RESIDUAL_ACTION_MAPPING));
@@ -623,18 +615,7 @@ mod tests {
     #[test]
     fn a_policy_with_memory_states_its_frames_and_takes_their_length() {
         let cfg = TaskConfig::shipped().unwrap();
-        let limits = *ftc_core::task::ObservationModel::new(&cfg)
-            .unwrap()
-            .limits();
-        let meta = contract_metadata(
-            &cfg,
-            &limits,
-            "task-v",
-            &ActionInterface::Increment,
-            8,
-            &serde_json::json!({}),
-        )
-        .unwrap();
+        let meta = entries_for(&cfg, "task-v", &ActionInterface::Increment, 8);
         let c = PolicyContract::from_metadata(Path::new("p.onnx"), meta.clone()).unwrap();
         assert_eq!((c.history_frames, c.obs_dim, c.input_dim()), (8, 256, 256));
         assert_eq!(c.get("history_layout"), Some(HISTORY_LAYOUT));
@@ -685,15 +666,7 @@ mod tests {
             layout.terms[1].scale.as_f64(),
             Some(cfg.observation.velocity_scale)
         );
-        let meta = contract_metadata(
-            &cfg,
-            &limits,
-            "task-v",
-            &ActionInterface::Increment,
-            0,
-            &serde_json::json!({}),
-        )
-        .unwrap();
+        let meta = good_entries(&cfg, "task-v");
         let get = |k: &str| meta.iter().find(|(key, _)| key == k).unwrap().1.clone();
         assert_eq!(get("contract_version"), CONTRACT_VERSION);
         assert_eq!(get("obs_dim"), "23");

@@ -198,15 +198,7 @@ fn a_policy_with_memory_sees_what_the_trainer_env_gives_it() {
         for step in 0..40 {
             env.observe_policy_input(&mut trainer_input);
             let s = *env.state();
-            let input = ControllerInput {
-                step: env.step_index(),
-                time_s: env.time(),
-                position: &s.position,
-                velocity: &s.velocity,
-                drawer_position: s.drawer_position,
-                drawer_velocity: s.drawer_velocity,
-                oracle_faults: None,
-            };
+            let input = ControllerInput::measured(&env, &s, None);
             let mut targets = [0.0; 9];
             c.update(&input, &mut targets);
             assert_eq!(

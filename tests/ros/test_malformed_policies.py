@@ -128,7 +128,7 @@ EXPECTED: dict[str, str] = {
     "contract_version": r'contract version ".*", this runtime reads "ftc-policy/1"',
     "task_version": r"trained on task .*, but the task file here is " + TASK_VERSION,
     "joint_order": r"joint order differs at index \d+ ",
-    "obs_dim": r"observation length \d+, the task's is 23",
+    "obs_dim": r"input length \d+, but the task's observation with the policy's history_frames gives 23",
     "action_dim": r"action length \d+, the task's is 9",
     "control_period": r"control period \S+ s, the task's is 0\.01666",
     "action_scale": r"action_scale \S+, the task's is 7\.5",

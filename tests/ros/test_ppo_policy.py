@@ -173,8 +173,10 @@ def test_the_shipped_policy_meets_joint3_stuck_as_in_process(
     print(f"policy / permanent: graph {got} {last.reflex!r}, in-process {want}, {last.step} steps")
     # Over the graph the episode is the in-process one: the same completion
     # time (the shipped residual policy opens it with this seed, as its base
-    # IK does), or the same reflex at the same step.
-    assert got == want, (got, want)
+    # IK does), or the same reflex at the same step. `ftc episode` prints 2
+    # decimals, and a time of 334 steps (5.5667 s) is not one.
+    assert (got is None) == (want is None), (got, want)
+    assert got is None or round(got, 2) == want, (got, want)
     reflex = in_process_reflex(ftc, str(SHIPPED), "permanent", 0)
     assert last.reflex == (reflex or ""), (last.reflex, reflex)
     probe.spin_until(

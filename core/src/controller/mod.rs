@@ -40,6 +40,27 @@ pub struct ControllerInput<'a> {
     pub oracle_faults: Option<&'a [bool; 7]>,
 }
 
+impl<'a> ControllerInput<'a> {
+    /// The input of `env`'s current control step (its step index and time),
+    /// measured as `state` (the env's own state, or a perturbed copy of it),
+    /// with `oracle_faults` for an oracle controller only.
+    pub fn measured(
+        env: &crate::env::DrawerEnv,
+        state: &'a crate::physics::SceneState,
+        oracle_faults: Option<&'a [bool; 7]>,
+    ) -> Self {
+        Self {
+            step: env.step_index(),
+            time_s: env.time(),
+            position: &state.position,
+            velocity: &state.velocity,
+            drawer_position: state.drawer_position,
+            drawer_velocity: state.drawer_velocity,
+            oracle_faults,
+        }
+    }
+}
+
 /// A controller of the arm.
 pub trait Controller: Send {
     /// A short name (`ik`, `ik-closed-loop`, ...).
@@ -101,15 +122,7 @@ fn run_episode_in(
         if let Some(p) = perturbation.as_deref_mut() {
             p.measure(&mut state.position);
         }
-        let input = ControllerInput {
-            step: env.step_index(),
-            time_s: env.time(),
-            position: &state.position,
-            velocity: &state.velocity,
-            drawer_position: state.drawer_position,
-            drawer_velocity: state.drawer_velocity,
-            oracle_faults: oracle.then_some(&faults),
-        };
+        let input = ControllerInput::measured(env, &state, oracle.then_some(&faults));
         controller.update(&input, &mut out);
         let command = match perturbation.as_deref_mut() {
             Some(p) => p.command(&out, &start),
