@@ -257,18 +257,22 @@ def rosidl_hash(ros_type: str) -> str:
     return next(e["hash_string"] for e in data["type_hashes"] if e["type_name"] == ros_type)
 
 
+def assert_our_publishers_announce(probe: Probe, topic: str, ros_type: str) -> None:
+    """The simulator's publishers of ``topic`` appear in the graph with rosidl's hash of ``ros_type``."""
+    assert probe.spin_until(
+        lambda: any(p.node_name == NODE for p in probe.node.get_publishers_info_by_topic(topic)), 10.0
+    ), topic
+    ours = [p for p in probe.node.get_publishers_info_by_topic(topic) if p.node_name == NODE]
+    assert {str(p.topic_type_hash) for p in ours} == {rosidl_hash(ros_type)}, (topic, ours)
+
+
 def test_endpoints_announce_the_type_hash_rosidl_gives(probe: Probe, rust_node: RustNodeLauncher) -> None:
     start(rust_node, probe)
     for topic, ros_type in [
         ("/joint_states", "sensor_msgs/msg/JointState"),
         (EPISODE_STATUS, "ftc_interfaces/msg/EpisodeStatus"),
     ]:
-        assert probe.spin_until(
-            lambda topic=topic: any(p.node_name == NODE for p in probe.node.get_publishers_info_by_topic(topic)),
-            10.0,
-        ), topic
-        ours = [p for p in probe.node.get_publishers_info_by_topic(topic) if p.node_name == NODE]
-        assert {str(p.topic_type_hash) for p in ours} == {rosidl_hash(ros_type)}, (topic, ours)
+        assert_our_publishers_announce(probe, topic, ros_type)
     # A subscription announces it too (the simulator's command input).
     assert probe.spin_until(
         lambda: any(s.node_name == NODE for s in probe.node.get_subscriptions_info_by_topic("/panda_sim/commands")),
@@ -287,12 +291,7 @@ def test_the_client_librarys_own_endpoints_announce_their_type_hash(probe: Probe
         ("/parameter_events", "rcl_interfaces/msg/ParameterEvent"),
         ("/rosout", "rcl_interfaces/msg/Log"),
     ]:
-        assert probe.spin_until(
-            lambda topic=topic: any(p.node_name == NODE for p in probe.node.get_publishers_info_by_topic(topic)),
-            10.0,
-        ), topic
-        ours = [p for p in probe.node.get_publishers_info_by_topic(topic) if p.node_name == NODE]
-        assert {str(p.topic_type_hash) for p in ours} == {rosidl_hash(ros_type)}, (topic, ours)
+        assert_our_publishers_announce(probe, topic, ros_type)
     # A service's request reader and reply writer, under their DDS names.
     request, reply = f"rq/{NODE}/get_parametersRequest", f"rr/{NODE}/get_parametersReply"
     assert probe.spin_until(
