@@ -111,15 +111,7 @@ fn rapier_allocations_per_step_stay_counted() {
     let (mut free, mut free_steps, mut grasp, mut grasp_steps) = (0, 0, 0, 0);
     loop {
         let state = *env.state();
-        let input = ControllerInput {
-            step: env.step_index(),
-            time_s: env.time(),
-            position: &state.position,
-            velocity: &state.velocity,
-            drawer_position: state.drawer_position,
-            drawer_velocity: state.drawer_velocity,
-            oracle_faults: None,
-        };
+        let input = ControllerInput::measured(&env, &state, None);
         ik.update(&input, &mut out);
         let mut r = None;
         let a = allocations(|| r = Some(env.step_targets(&out).unwrap()));
