@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Writes msgs/src/type_hash.rs: the REP-2011 type hash (`RIHS01_…`) of every interface type ftc speaks.
+"""Writes msgs/src/type_hash.rs: the REP-2011 type hash (`RIHS01_…`) of every interface type ftc speaks;
+and msgs/definitions/type_descriptions.json: their REP-2016 type descriptions and source files, which
+each node's `~/get_type_description` service answers from.
 
 The hashes are not computed here: rosidl computes them when it builds an interface package and
 writes them into `share/<package>/{msg,srv}/<Type>.json` (`type_hashes`, the first entry is the
@@ -9,7 +11,12 @@ Jazzy wheels (`pip install ros-jazzy-common-interfaces`) and ftc's own `ftc_inte
 makes.
 
     .venv/bin/python scripts/type_hashes.py            # rewrite msgs/src/type_hash.rs
-    .venv/bin/python scripts/type_hashes.py --check    # exit 1 if the file differs
+    .venv/bin/python scripts/type_hashes.py --check    # exit 1 if either file differs
+
+The descriptions are rosidl's too: the `type_description_msg` of the same JSON files. The sources
+are the installed `.msg` / `.srv` files as rosidl embeds them in the C type support (a service's
+`_Request`, `_Response` and `_Event` are `implicit`, with no text), which is what an rclpy node's
+`~/get_type_description` returns.
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "msgs" / "src" / "type_hash.rs"
+CATALOGUE = ROOT / "msgs" / "definitions" / "type_descriptions.json"
 
 # The types the Rust crate declares: `ros_message!(Ty, "pkg", "Name")` and
 # `ros_service!(Marker, Req, Resp, "pkg", "Name")`, plus the builtin_interfaces
@@ -29,6 +37,20 @@ OUT = ROOT / "msgs" / "src" / "type_hash.rs"
 MESSAGE = re.compile(r'ros_message!\(\s*\w+\s*,\s*"(\w+)"\s*,\s*"(\w+)"\s*\)')
 SERVICE = re.compile(r'ros_service!\([^;]*?"(\w+)"\s*,\s*"(\w+)"\s*,?\s*\)', re.DOTALL)
 BUILTIN = [("builtin_interfaces", "Time"), ("builtin_interfaces", "Duration")]
+# The endpoints ros2-client makes for every node (rcl's too): /rosout, /parameter_events and the
+# six parameter services. Described, not declared in the crate.
+CLIENT_LIBRARY_MESSAGES = [("rcl_interfaces", "Log"), ("rcl_interfaces", "ParameterEvent")]
+CLIENT_LIBRARY_SERVICES = [
+    ("rcl_interfaces", name)
+    for name in (
+        "DescribeParameters",
+        "GetParameters",
+        "GetParameterTypes",
+        "ListParameters",
+        "SetParameters",
+        "SetParametersAtomically",
+    )
+]
 
 
 def declared_types() -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
@@ -116,20 +138,73 @@ def render(prefix: Path) -> str:
     return "\n".join(lines)
 
 
+def interface_json(prefix: Path, package: str, kind: str, name: str) -> dict:
+    path = prefix / "share" / package / kind / f"{name}.json"
+    if not path.exists():
+        sys.exit(f"{path}: not found (install the Jazzy interface wheels and run scripts/build-interfaces.sh)")
+    return json.loads(path.read_text())
+
+
+def source_of(prefix: Path, type_name: str) -> dict[str, str]:
+    """The TypeSource of `type_name` (`pkg/kind/Name`) as rosidl embeds it: the interface file's
+    text, or `implicit` for a service's request, response and event."""
+    package, kind, name = type_name.split("/")
+    if kind == "srv" and name.rsplit("_", 1)[-1] in ("Request", "Response", "Event") and "_" in name:
+        return {"encoding": "implicit", "raw_file_contents": ""}
+    path = prefix / "share" / package / kind / f"{name}.{kind}"
+    if not path.exists():
+        sys.exit(f"{path}: not found (the source of {type_name})")
+    # rosidl_generator_c (full__description.c.em) embeds the lines joined by "\n", without the
+    # last line's end.
+    return {"encoding": kind, "raw_file_contents": "\n".join(path.read_text().splitlines())}
+
+
+def render_catalogue(prefix: Path) -> str:
+    """The catalogue: `types` (name → fields and source, each type once) and `hashes` (hash →
+    the type and the names of the types it refers to, in rosidl's order)."""
+    messages, services = declared_types()
+    toplevel = [(p, "msg", n) for p, n in messages + CLIENT_LIBRARY_MESSAGES]
+    toplevel += [(p, "srv", n) for p, n in services + CLIENT_LIBRARY_SERVICES]
+    types: dict[str, dict] = {}
+    hashes: dict[str, dict] = {}
+    for package, kind, name in sorted(set(toplevel)):
+        data = interface_json(prefix, package, kind, name)
+        desc = data["type_description_msg"]
+        own = desc["type_description"]
+        assert own["type_name"] == f"{package}/{kind}/{name}", own["type_name"]
+        for individual in [own, *desc["referenced_type_descriptions"]]:
+            types[individual["type_name"]] = {
+                "fields": individual["fields"],
+                **source_of(prefix, individual["type_name"]),
+            }
+        hashes[data["type_hashes"][0]["hash_string"]] = {
+            "type_name": own["type_name"],
+            "referenced": [r["type_name"] for r in desc["referenced_type_descriptions"]],
+        }
+    catalogue = {
+        "generated_by": "scripts/type_hashes.py from the Jazzy interface packages (do not edit)",
+        "hashes": dict(sorted(hashes.items())),
+        "types": dict(sorted(types.items())),
+    }
+    return json.dumps(catalogue, indent=1, ensure_ascii=False) + "\n"
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--prefix", type=Path, default=Path(sys.prefix), help="install prefix (default: this Python's)")
     p.add_argument("--check", action="store_true", help="compare with msgs/src/type_hash.rs instead of writing it")
     args = p.parse_args()
-    text = render(args.prefix)
+    outputs = [(OUT, render(args.prefix)), (CATALOGUE, render_catalogue(args.prefix))]
     if args.check:
-        if OUT.read_text() != text:
-            print(f"{OUT.relative_to(ROOT)} differs from the hashes under {args.prefix}", file=sys.stderr)
-            return 1
-        print(f"{OUT.relative_to(ROOT)} matches {args.prefix}")
-        return 0
-    OUT.write_text(text)
-    print(f"wrote {OUT.relative_to(ROOT)}")
+        differ = [path for path, text in outputs if not path.exists() or path.read_text() != text]
+        for path in differ:
+            print(f"{path.relative_to(ROOT)} differs from the packages under {args.prefix}", file=sys.stderr)
+        if not differ:
+            print(f"{', '.join(str(path.relative_to(ROOT)) for path, _ in outputs)} match {args.prefix}")
+        return 1 if differ else 0
+    for path, text in outputs:
+        path.write_text(text)
+        print(f"wrote {path.relative_to(ROOT)}")
     return 0
 
 

@@ -25,7 +25,8 @@
 //!
 //! The standard types are those ftc uses from `builtin_interfaces`,
 //! `std_msgs`, `sensor_msgs`, `diagnostic_msgs`, `rosgraph_msgs` and
-//! `std_srvs`. The project's own types are in [`ftc_interfaces`]; their ROS
+//! `std_srvs`, and `type_description_interfaces` for every node's
+//! `~/get_type_description`. The project's own types are in [`ftc_interfaces`]; their ROS
 //! definitions are the `.msg` / `.srv` files of the ROS package in
 //! `msgs/ftc_interfaces/`, and a test checks that both agree field by field.
 #![warn(missing_docs)]
@@ -41,6 +42,8 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;
+pub mod type_description;
+pub mod type_description_interfaces;
 pub mod type_hash;
 
 /// The name of a ROS interface type: its package and its name, e.g.

@@ -118,6 +118,36 @@ const MESSAGES: &[(&str, &str, &str)] = &[
         "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087",
     ),
     (
+        "type_description_interfaces",
+        "Field",
+        "RIHS01_c0b01379cd4226281285ccaf6be46653968f855f7c5e41614ff5d7a854efef7c",
+    ),
+    (
+        "type_description_interfaces",
+        "FieldType",
+        "RIHS01_a70b6dd919645a03a3586f7f821defbc886ea3e531a1d95cc0f380a3973ccaa6",
+    ),
+    (
+        "type_description_interfaces",
+        "IndividualTypeDescription",
+        "RIHS01_55c827d86c3c141bdd318fe6c22e11190e4d3b37c8f4f9751a084aa05ce96560",
+    ),
+    (
+        "type_description_interfaces",
+        "KeyValue",
+        "RIHS01_274fe56bf14f33c7512e34c646a37579ee36779f745f049a9760763e817f0c42",
+    ),
+    (
+        "type_description_interfaces",
+        "TypeDescription",
+        "RIHS01_739f2508c9fa3a6f330913ff5b9d25fb74159a077da71e1087f51a60c12a080b",
+    ),
+    (
+        "type_description_interfaces",
+        "TypeSource",
+        "RIHS01_faeaec7596c04ecf5b6e99ad225e4c7cbb997ad5435f793526fb3984d011aae5",
+    ),
+    (
         "ftc_interfaces",
         "InjectFault_Request",
         "RIHS01_0b72b271b0524c0fbe700ec07758ca0fd933e49f552595b6202d7198e1d9dd18",
@@ -177,6 +207,16 @@ const MESSAGES: &[(&str, &str, &str)] = &[
         "Trigger_Response",
         "RIHS01_2d946c21e2fc3f1e9ca6986a8191d85fcc70097a8bb7771a053564bc47009cdf",
     ),
+    (
+        "type_description_interfaces",
+        "GetTypeDescription_Request",
+        "RIHS01_470f56ccbcf13d55c78c8b735fb12da03e639e5acded994426c89d94778d9e28",
+    ),
+    (
+        "type_description_interfaces",
+        "GetTypeDescription_Response",
+        "RIHS01_648c49d976240861a482f961c5621ddd0d2135d8cce6f297a76d4f6376d93b75",
+    ),
 ];
 
 /// (package, service type, hash).
@@ -210,6 +250,11 @@ const SERVICES: &[(&str, &str, &str)] = &[
         "std_srvs",
         "Trigger",
         "RIHS01_eeff2cd6fa5ad9d27cdf4dec64818317839b62f212a91e6b5304b634b2062c5f",
+    ),
+    (
+        "type_description_interfaces",
+        "GetTypeDescription",
+        "RIHS01_69b9c19c1021405984cc60dbbb1edceb147a6538b411d812ba6afabeed962cd5",
     ),
 ];
 

@@ -19,7 +19,7 @@ use std::{
 use ftc_msgs::{
     builtin_interfaces, diagnostic_msgs, ftc_interfaces as ftc,
     schema::{fields_of, Field, Shape},
-    sensor_msgs, std_msgs, std_srvs, RosMessage, RosService,
+    sensor_msgs, std_msgs, std_srvs, type_description_interfaces as tdi, RosMessage, RosService,
 };
 
 /// A parsed interface file: its fields (type, name) and constants (name, value).
@@ -221,6 +221,15 @@ fn check_constants(what: &str, def: &Definition, rust: &[(&str, String)]) {
 }
 
 fn check_message<T: RosMessage>(files: &Files, constants: &[(&str, String)]) -> bool {
+    check_message_fields::<T>(files, Some(constants))
+}
+
+/// The fields of `T` against its file, and its constants unless `constants` is
+/// `None` (a type whose constants are not mirrored in Rust).
+fn check_message_fields<T: RosMessage>(
+    files: &Files,
+    constants: Option<&[(&str, String)]>,
+) -> bool {
     let tn = T::TYPE_NAME;
     let Some(text) = files.read(tn.package, "msg", tn.name) else {
         return false;
@@ -233,7 +242,9 @@ fn check_message<T: RosMessage>(files: &Files, constants: &[(&str, String)]) -> 
         &def,
         &fields_of::<T>().unwrap(),
     );
-    check_constants(&tn.to_string(), &def, constants);
+    if let Some(constants) = constants {
+        check_constants(&tn.to_string(), &def, constants);
+    }
     true
 }
 
@@ -407,6 +418,15 @@ fn standard_types_match_the_installed_files() {
         check_message::<ftc_msgs::tf2_msgs::TFMessage>(&files, &[]),
         check_service::<std_srvs::Trigger>(&files, &[]),
         check_service::<std_srvs::SetBool>(&files, &[]),
+        // FieldType's 70 FIELD_TYPE_* ids are not mirrored in Rust: the
+        // descriptions carry them as data from rosidl's JSON.
+        check_message_fields::<tdi::FieldType>(&files, None),
+        check_message::<tdi::Field>(&files, &[]),
+        check_message::<tdi::IndividualTypeDescription>(&files, &[]),
+        check_message::<tdi::TypeDescription>(&files, &[]),
+        check_message::<tdi::TypeSource>(&files, &[]),
+        check_message::<tdi::KeyValue>(&files, &[]),
+        check_service::<tdi::GetTypeDescription>(&files, &[]),
     ];
     assert!(
         checked.iter().all(|&c| c),

@@ -14,6 +14,8 @@
 //! - [`RosArgs`] / [`env`]: the ROS arguments and environment a node reads.
 //! - [`ShutdownFlag`]: Ctrl-C and SIGTERM as a flag the loops poll.
 //! - [`init_logging`]: records to stderr and `/rosout`.
+//! - [`TypeCache`]: the types a node uses, which its `~/get_type_description`
+//!   service (started with the spinner) describes.
 //!
 //! # Pitfalls of ros2-client 0.12 these adapters take care of
 //! - `Context::new()` ignores `ROS_DOMAIN_ID` (always domain 0).
@@ -43,6 +45,7 @@ pub mod params;
 pub mod qos;
 pub mod shared;
 pub mod shutdown;
+pub mod type_description;
 
 pub use clock::{ClockPublisher, SimClock};
 pub use diagnostics::{DiagnosticsBuilder, Level};
@@ -56,6 +59,7 @@ pub use node::{
 pub use params::{ParamSpec, ParamTable, Params};
 pub use shared::{Shared, SharedBuffer};
 pub use shutdown::ShutdownFlag;
+pub use type_description::TypeCache;
 
 /// Re-export of the message types.
 pub use ftc_msgs as msgs;

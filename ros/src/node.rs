@@ -9,6 +9,7 @@ use ftc_msgs::{
         InjectFaultResponse, LoadScenarioResponse, ResetEpisodeResponse, SwapPolicyResponse,
     },
     std_srvs::{SetBoolResponse, TriggerResponse},
+    type_description_interfaces::GetTypeDescription,
     RosMessage, RosService,
 };
 use ros2_client::{
@@ -17,7 +18,15 @@ use ros2_client::{
     Subscription, WriteError,
 };
 
-use crate::{env, env::Remap, qos, shared::Shared, shared::SharedBuffer, RosArgs, RosError};
+use crate::{
+    env,
+    env::Remap,
+    qos,
+    shared::Shared,
+    shared::SharedBuffer,
+    type_description::{self, TypeCache},
+    RosArgs, RosError,
+};
 
 /// A node with its DDS context and its spinner.
 ///
@@ -27,6 +36,8 @@ use crate::{env, env::Remap, qos, shared::Shared, shared::SharedBuffer, RosArgs,
 /// before the node and context go, so the node leaves the ROS graph at once.
 pub struct RosNode {
     spinner: Option<JoinHandle<()>>,
+    /// The types of the node's endpoints, for `~/get_type_description`.
+    types: TypeCache,
     /// `-r FROM:=TO` rules for topic and service names ([`RosArgs::remaps`]).
     remaps: Vec<Remap>,
     // Field order is drop order: the node before its context.
@@ -68,6 +79,7 @@ impl RosNode {
         crate::logging::attach_rosout(node.logging_handle());
         Ok(Self {
             spinner: None,
+            types: TypeCache::with_client_library_endpoints(),
             remaps: Vec::new(),
             node,
             context,
@@ -108,8 +120,9 @@ impl RosNode {
         Ok(node)
     }
 
-    /// Starts the spinner on a thread of its own. Call it once the node's
-    /// entities exist; calling it twice is an error.
+    /// Starts the spinner on a thread of its own, with the node's
+    /// `~/get_type_description` service beside the parameter services. Call
+    /// it once the node's entities exist; calling it twice is an error.
     pub fn start_spinner(&mut self) -> Result<(), RosError> {
         if self.spinner.is_some() {
             return Err(RosError::Create {
@@ -117,15 +130,21 @@ impl RosNode {
                 reason: "already running".into(),
             });
         }
+        let type_server = self.server::<GetTypeDescription>("~/get_type_description")?;
         let spinner = self.node.spinner().map_err(|e| RosError::Create {
             what: "spinner".into(),
             reason: e.to_string(),
         })?;
         let name = self.node.fully_qualified_name();
+        let types = self.types.clone();
         let handle = std::thread::Builder::new()
             .name("ros-spinner".into())
             .spawn(move || {
-                if let Err(e) = smol::block_on(spinner.spin()) {
+                let serve_types = async {
+                    type_description::serve(type_server, types, name.clone()).await;
+                    Ok(())
+                };
+                if let Err(e) = smol::block_on(smol::future::or(spinner.spin(), serve_types)) {
                     log::error!("spinner of {name} stopped: {e}");
                 }
             })
@@ -135,6 +154,12 @@ impl RosNode {
             })?;
         self.spinner = Some(handle);
         Ok(())
+    }
+
+    /// The types of the node's endpoints, as `~/get_type_description`
+    /// answers for them.
+    pub fn type_cache(&self) -> &TypeCache {
+        &self.types
     }
 
     /// Whether the spinner thread runs.
@@ -204,6 +229,7 @@ impl RosNode {
         qos: &QosProfile,
     ) -> Result<(String, Topic, impl Fn(CreateError) -> RosError), RosError> {
         let (full, name) = self.ros_name(topic)?;
+        self.types.register(M::type_hash());
         let create = creating(format!("{what} {full} ({})", M::ros_name()));
         let topic = self
             .node
@@ -252,6 +278,7 @@ impl RosNode {
         create: impl FnOnce(&mut Node, &Name, &ServiceTypeName) -> Result<T, CreateError>,
     ) -> Result<T, RosError> {
         let (full, name) = self.ros_name(service)?;
+        self.types.register(S::type_hash());
         create(&mut self.node, &name, &service_type::<S>())
             .map_err(creating(format!("{what} {full} ({})", S::ros_name())))
     }
@@ -472,15 +499,15 @@ impl<M: RosMessage> RosPublisher<M> {
 
 /// Longest text field of a service response, in bytes. A bad request can
 /// make an answer long (an error quotes the bad value: a 5,000-character
-/// joint name, a long path). RustDDS 0.15 sends a sample as DATA_FRAG
-/// submessages (256-byte fragments) once it exceeds the datagram budget of
-/// the reader (1452 bytes for a peer that advertises a 1500-MTU interface,
-/// loopback included, less the heartbeat and DATA overheads: about 1.2-1.3
-/// kB of reply). Such a reply never reaches an rclpy (Fast DDS) client, and
-/// the replies after it to that client are lost too (found by
-/// tests/ros/test_malformed_inputs.py). So every response
-/// sent through [`serve_pending`] / [`send_response`] has its text cut to
-/// this length first, leaving room for the reply's header and other fields.
+/// joint name, a long path); the answer quotes enough of it to recognise and
+/// says how long it was, so it stays readable in a terminal.
+///
+/// History: the bound was first set to keep replies below DDS fragmentation
+/// (~1.2 kB on loopback), because RustDDS 0.15.1 mis-framed a DATA_FRAG that
+/// carries inline QoS (a reply's sample identity) and such a reply, and the
+/// later ones to that client, never reached an rclpy (Fast DDS) client. That
+/// is fixed in the vendored RustDDS (third_party/README.md,
+/// `rustdds-0.15.1-datafrag-inline-qos.patch`); fragmented replies arrive.
 pub const MAX_RESPONSE_MESSAGE: usize = 800;
 
 /// Cuts `message` to [`MAX_RESPONSE_MESSAGE`] bytes (on a character
@@ -513,9 +540,8 @@ pub fn bound_text(text: &mut String, max: usize) {
     }
 }
 
-/// A service response whose text fields can be cut so that the serialized
-/// reply stays below the size RustDDS fragments (see
-/// [`MAX_RESPONSE_MESSAGE`]). [`serve_pending`] and [`send_response`] call
+/// A service response whose text fields can be cut to
+/// [`MAX_RESPONSE_MESSAGE`] bytes. [`serve_pending`] and [`send_response`] call
 /// [`bound`](Self::bound) on every response they send.
 pub trait BoundedResponse {
     /// Cuts the response's text fields (together at most
@@ -555,8 +581,8 @@ impl BoundedResponse for SwapPolicyResponse {
 }
 
 /// Sends `response` to request `id`, its text cut first (see
-/// [`BoundedResponse`]). Use it instead of `Server::send_response` so that a
-/// long answer cannot cut a client off.
+/// [`BoundedResponse`]). Use it instead of `Server::send_response` so that
+/// every answer is bounded.
 pub fn send_response<Req, Resp>(
     server: &Server<Req, Resp>,
     id: RmwRequestId,
@@ -690,10 +716,10 @@ mod tests {
     }
 
     /// What reaches the wire: the CDR of a bounded response (with the
-    /// 24-byte request header of the enhanced mapping) stays below the size
-    /// RustDDS fragments on loopback.
+    /// 24-byte request header of the enhanced mapping) stays within one
+    /// kilobyte, whatever the request quoted.
     #[test]
-    fn a_bounded_response_serializes_below_the_fragment_size() {
+    fn a_bounded_response_serializes_within_a_kilobyte() {
         let mut resp = LoadScenarioResponse {
             success: false,
             message: "d".repeat(100_000),

@@ -10,7 +10,10 @@ third_party/README.md) and checked here from the outside on a running ``/panda_s
   events (rclcpp publishes it volatile);
 - ``ros2 param describe`` showed "(description missing, not implemented)" and no ranges;
 - ``ros2 topic info -v`` showed ``Topic type hash: INVALID`` for every endpoint: RustDDS never
-  announced an endpoint's USER_DATA, where rmw puts ``typehash=RIHS01_…;``.
+  announced an endpoint's USER_DATA, where rmw puts ``typehash=RIHS01_…;``;
+- a service reply long enough for DDS to fragment it never reached an rclpy client (RustDDS
+  mis-framed a DATA_FRAG that carries inline QoS);
+- there was no ``~/get_type_description`` service (REP-2016), which every Jazzy node offers.
 
 And the ROS arguments a ROS user writes (``ros2 run``, launch files): ``--params-file`` with node
 names and wildcards, ``-r FROM:=TO`` topic and service remapping, ``__node``/``__ns``,
@@ -77,6 +80,28 @@ def test_describe_gives_description_range_and_read_only(probe: Probe, rust_node:
     assert "lockstep" in d["stepping_mode"].additional_constraints, d["stepping_mode"]
     assert d["task"].read_only and "task file" in d["task"].description
     assert d["seed"].type == ParameterType.PARAMETER_INTEGER
+
+
+def test_a_service_reply_that_dds_fragments_reaches_an_rclpy_client(
+    probe: Probe, rust_node: RustNodeLauncher
+) -> None:
+    """A reply above ~1.2 kB goes out as DATA_FRAG submessages carrying the request's sample
+    identity as inline QoS. RustDDS 0.15.1 wrote that inline QoS one octet off (speedy's Option
+    tag), so Fast DDS never got such a reply, nor the later ones to the same client
+    (third_party/README.md, ``rustdds-0.15.1-datafrag-inline-qos.patch``)."""
+    start(rust_node, probe)
+    names = ["control_rate_hz", "stepping_mode", "task", "seed"]
+    client = probe.client(DescribeParameters, f"/{NODE}/describe_parameters")
+    try:
+        for repeats in (8, 1):  # ~4.5 kB, then a short reply on the same client
+            future = client.call_async(DescribeParameters.Request(names=names * repeats))
+            assert probe.spin_until(future.done, 10.0), f"no reply to {4 * repeats} names"
+            descriptors = future.result().descriptors
+            assert [d.name for d in descriptors] == names * repeats
+            size = sum(len(d.description) + len(d.additional_constraints) for d in descriptors)
+            assert size > 1500 * (repeats > 1), size  # the long one is fragmented
+    finally:
+        probe.node.destroy_client(client)
 
 
 def test_a_params_file_sets_parameters_by_node_name_and_wildcard(
@@ -302,3 +327,54 @@ def test_the_client_librarys_own_endpoints_announce_their_type_hash(probe: Probe
     readers = [s for s in probe.node.get_subscriptions_info_by_topic(request, no_mangle=True) if s.node_name == NODE]
     writers = [p for p in probe.node.get_publishers_info_by_topic(reply, no_mangle=True) if p.node_name == NODE]
     assert {str(e.topic_type_hash) for e in readers + writers} == {expected}, (readers, writers)
+
+
+def test_get_type_description_answers_as_an_rclpy_node_does(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    """``~/get_type_description`` (REP-2016; ``ros2 service call``, rosbag2 and Foxglove ask it for
+    types they lack) answers as rcl does: the description and sources of a type the node uses, found
+    by hash, and rcl's reasons for a bad or unused hash. rclpy's own node is the reference: it uses
+    the same types, and its answer must equal ours field for field."""
+    from std_srvs.srv import Trigger
+    from type_description_interfaces.srv import GetTypeDescription
+
+    start(rust_node, probe)
+    # The probe (an rclpy node) uses the same types, so rcl describes them for it.
+    probe.node.create_publisher(JointState, "/ftc_test/joint_states", 1)
+    probe.node.create_service(Trigger, "/ftc_test/trigger", lambda _req, resp: resp)
+    ours = probe.client(GetTypeDescription, f"/{NODE}/get_type_description")
+    reference = probe.client(GetTypeDescription, f"/{probe.node.get_name()}/get_type_description")
+
+    def ask(client, type_name: str, type_hash: str, sources: bool = True):
+        request = GetTypeDescription.Request(
+            type_name=type_name, type_hash=type_hash, include_type_sources=sources
+        )
+        future = client.call_async(request)
+        assert probe.spin_until(future.done, 10.0), (type_name, type_hash)
+        return future.result()
+
+    for ros_type in [
+        "sensor_msgs/msg/JointState",
+        "std_srvs/srv/Trigger",
+        "rcl_interfaces/msg/ParameterEvent",
+        "rcl_interfaces/srv/DescribeParameters",
+    ]:
+        for sources in (True, False):
+            got = ask(ours, ros_type, rosidl_hash(ros_type), sources)
+            want = ask(reference, ros_type, rosidl_hash(ros_type), sources)
+            assert got.successful and want.successful, (ros_type, got.failure_reason, want.failure_reason)
+            assert got.type_description == want.type_description, ros_type
+            assert list(got.type_sources) == list(want.type_sources), ros_type
+            assert bool(got.type_sources) == sources, ros_type
+    # A type the node has no endpoint of, and a malformed hash: rcl's reasons.
+    for type_name, type_hash in [
+        ("std_srvs/srv/SetBool", rosidl_hash("std_srvs/srv/SetBool")),
+        ("x", "junk"),
+    ]:
+        got, want = ask(ours, type_name, type_hash), ask(reference, type_name, type_hash)
+        assert not got.successful and got.failure_reason == want.failure_reason, (got, want)
+    # One of ftc's own types, from the package built from msgs/ftc_interfaces.
+    status = ask(ours, "ftc_interfaces/msg/EpisodeStatus", rosidl_hash("ftc_interfaces/msg/EpisodeStatus"))
+    assert status.successful and status.type_sources[0].encoding == "msg", status.failure_reason
+    own_file = Path(__file__).resolve().parents[2] / "msgs" / "ftc_interfaces" / "msg" / "EpisodeStatus.msg"
+    # As rosidl embeds a source: its lines, without the last one's end.
+    assert status.type_sources[0].raw_file_contents == "\n".join(own_file.read_text().splitlines())

@@ -28,8 +28,7 @@
 //! line: the sense→act latency of the whole run (publish of a state → the
 //! first command after it) with its quantiles, missed cycles and overruns,
 //! which `scripts/bench_latency.sh` reads. Service answers are cut to
-//! [`ftc_ros::MAX_RESPONSE_MESSAGE`] bytes (a fragmented DDS reply
-//! does not reach rclpy clients).
+//! [`ftc_ros::MAX_RESPONSE_MESSAGE`] bytes, saying how long they were.
 //!
 //! ```text
 //! ROS_DISTRO=jazzy ROS_DOMAIN_ID=7 cargo run --release -p ftc-nodes --bin panda_sim -- \

@@ -560,7 +560,7 @@ mod tests {
     }
 
     #[test]
-    fn long_service_answers_are_cut_so_dds_does_not_fragment_them() {
+    fn long_service_answers_are_cut_and_say_how_long_they_were() {
         use ftc_ros::BoundedResponse as _;
         let mut s = sim(SteppingMode::Realtime);
         let joint = "é".repeat(3000);
