@@ -13,7 +13,8 @@ third_party/README.md) and checked here from the outside on a running ``/panda_s
   announced an endpoint's USER_DATA, where rmw puts ``typehash=RIHS01_…;``;
 - a service reply long enough for DDS to fragment it never reached an rclpy client (RustDDS
   mis-framed a DATA_FRAG that carries inline QoS);
-- there was no ``~/get_type_description`` service (REP-2016), which every Jazzy node offers.
+- there was no ``~/get_type_description`` service (REP-2016), which every Jazzy node offers;
+- a node that stopped stayed in a Fast DDS peer's graph (its endpoints) until its lease ran out.
 
 And the ROS arguments a ROS user writes (``ros2 run``, launch files): ``--params-file`` with node
 names and wildcards, ``-r FROM:=TO`` topic and service remapping, ``__node``/``__ns``,
@@ -378,3 +379,23 @@ def test_get_type_description_answers_as_an_rclpy_node_does(probe: Probe, rust_n
     own_file = Path(__file__).resolve().parents[2] / "msgs" / "ftc_interfaces" / "msg" / "EpisodeStatus.msg"
     # As rosidl embeds a source: its lines, without the last one's end.
     assert status.type_sources[0].raw_file_contents == "\n".join(own_file.read_text().splitlines())
+
+
+def test_a_stopped_node_leaves_the_dds_graph_at_once(probe: Probe, rust_node: RustNodeLauncher) -> None:
+    """A node that stops cleanly disposes its participant and endpoints, and a Fast DDS peer drops
+    them at once. RustDDS sent those disposes with the GUID as serialized key only; Fast DDS reads a
+    key-only DATA's instance from PID_KEY_HASH, so it ignored them and kept the publishers (``ros2
+    topic info /joint_states`` listed a dead one) until the lease ran out
+    (``rustdds-0.15.1-dispose-key-hash.patch``)."""
+    def discovery_writers() -> int:
+        return len(probe.node.get_publishers_info_by_topic("ros_discovery_info", no_mangle=True))
+
+    before = discovery_writers()  # the probe's own
+    proc = rust_node(SIM, NODE)
+    assert probe.wait_for_node(NODE), probe.node_names()
+    assert probe.spin_until(lambda: bool(probe.node.get_publishers_info_by_topic("/joint_states")), 10.0)
+    assert probe.spin_until(lambda: discovery_writers() == before + 1, 10.0)
+    assert proc.stop() == 0, proc.describe()
+    gone = probe.spin_until(lambda: not probe.node.get_publishers_info_by_topic("/joint_states"), 3.0)
+    assert gone, probe.node.get_publishers_info_by_topic("/joint_states")
+    assert probe.spin_until(lambda: discovery_writers() == before, 3.0), discovery_writers()
