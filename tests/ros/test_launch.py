@@ -157,11 +157,13 @@ def test_ctrl_c_stops_the_graph_cleanly(probe: Probe, ftc) -> None:
         )
         # The graph runs: its statuses arrive. (Not asserted here: the node names. Traced
         # with rclpy's get_node_names every 50 ms: a launched node is listed at 0.2 s or at
-        # 1.2 s (one heartbeat period later), but in about 1 launch in 4 one node (the
-        # controller, or panda_sim) is never listed while its samples arrive, and the
-        # others are. Open in issue 15: its ros_discovery_info sample reaches the
-        # transient-local reader neither at match time nor by repair. The names are
-        # asserted in test_panda_sim.py, whose nodes the test harness starts.)
+        # 1.2 s (one heartbeat period later), but in about 1 launch in 6 a child (panda_sim,
+        # or both children) is never listed. Captured on the wire (issue 15): Fast DDS
+        # acknowledges every SEDP publication of that child, yet never lists its writers
+        # (rclpy's graph has none of them) nor answers its ros_discovery_info heartbeats;
+        # no Fast DDS warning is logged. Not the stale participants a missing dispose left
+        # (fixed, rustdds-0.15.1-dispose-key-hash.patch). The names are asserted in
+        # test_panda_sim.py, whose nodes the test harness starts.)
         assert proc.poll() is None, "ftc launch ended before it was interrupted"
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)
