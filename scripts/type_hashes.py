@@ -62,18 +62,22 @@ def declared_types() -> tuple[list[tuple[str, str]], list[tuple[str, str]]]:
     return sorted(messages), sorted(services)
 
 
+def interface_json(prefix: Path, package: str, kind: str, name: str) -> dict:
+    path = prefix / "share" / package / kind / f"{name}.json"
+    if not path.exists():
+        sys.exit(f"{path}: not found (install the Jazzy interface wheels and run scripts/build-interfaces.sh)")
+    return json.loads(path.read_text())
+
+
 def own_hash(prefix: Path, package: str, kind: str, name: str, file: str | None = None) -> str:
     """The hash of `package/kind/name` from `file`.json (default: `name`.json; a service's request
     and response are in the service's file)."""
-    path = prefix / "share" / package / kind / f"{file or name}.json"
-    if not path.exists():
-        sys.exit(f"{path}: not found (install the Jazzy interface wheels and run scripts/build-interfaces.sh)")
-    data = json.loads(path.read_text())
+    data = interface_json(prefix, package, kind, file or name)
     full = f"{package}/{kind}/{name}"
     for entry in data["type_hashes"]:
         if entry["type_name"] == full:
             return entry["hash_string"]
-    sys.exit(f"{path}: no type_hashes entry for {full}")
+    sys.exit(f"{package}/{kind}/{file or name}.json: no type_hashes entry for {full}")
 
 
 def entries(rows: list[tuple[str, str, str]]) -> list[str]:
@@ -136,13 +140,6 @@ def render(prefix: Path) -> str:
         "",
     ]
     return "\n".join(lines)
-
-
-def interface_json(prefix: Path, package: str, kind: str, name: str) -> dict:
-    path = prefix / "share" / package / kind / f"{name}.json"
-    if not path.exists():
-        sys.exit(f"{path}: not found (install the Jazzy interface wheels and run scripts/build-interfaces.sh)")
-    return json.loads(path.read_text())
 
 
 def source_of(prefix: Path, type_name: str) -> dict[str, str]:

@@ -8,12 +8,9 @@ use ftc_msgs::std_srvs::{SetBool, Trigger};
 use ftc_msgs::type_hash::{message_type_hash, service_type_hash};
 use ftc_msgs::{RosMessage, RosService, TypeName};
 
+/// `RIHS01_` and 64 lowercase hex digits (the crate's own check).
 fn well_formed(h: &str) -> bool {
-    h.len() == 71
-        && h.starts_with("RIHS01_")
-        && h[7..]
-            .bytes()
-            .all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase())
+    ftc_msgs::type_description::is_type_hash(h)
 }
 
 #[test]

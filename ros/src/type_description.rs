@@ -107,7 +107,7 @@ impl TypeCache {
 
 /// Answers `server`'s requests from `cache`, for ever; run on the spinner's
 /// thread beside the parameter services (the spinner's stop ends both). A
-/// request that cannot be read is logged and skipped.
+/// request that cannot be read is logged and skipped, after a pause.
 pub(crate) async fn serve(
     server: Server<GetTypeDescriptionRequest, GetTypeDescriptionResponse>,
     cache: TypeCache,
@@ -118,6 +118,8 @@ pub(crate) async fn serve(
             Ok(r) => r,
             Err(e) => {
                 log::warn!("{node}: get_type_description request not read: {e}");
+                // An error that repeats (the reader gone) must not spin a core.
+                smol::Timer::after(std::time::Duration::from_millis(100)).await;
                 continue;
             }
         };
