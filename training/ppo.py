@@ -69,8 +69,9 @@ class Args:
     task: str = ""
     """task file (default: the shipped assets/task.yaml); an export carries that file's task version"""
     action_interface: str = "increment"
-    """how actions become joint targets: increment (the authors') | residual:<ik mode>:<arm rad>:<finger m>
-    (corrections of that IK controller's targets, e.g. residual:ik-fault-aware:0.1:0.01)"""
+    """how actions become joint targets: increment (the authors') | residual:<ik mode>:<arm rad>:<finger m>[:<smoothing>]
+    (corrections of that IK controller's targets, low-passed by the smoothing factor per step, e.g.
+    residual:ik-fault-aware:0.1:0.01:0.5)"""
     history_frames: int = 0
     """the actor's memory: 0, the 23 observation values alone (the authors'); k, its last k frames of
     observation and previous action, newest first (ftc_core::task::ObservationHistory, in the env)"""

@@ -33,7 +33,7 @@ pub const ACTION_MAPPING: &str =
 
 /// The contract's `action_mapping` with the `residual` interface.
 pub const RESIDUAL_ACTION_MAPPING: &str =
-    "target = base_target + residual_scale * clamp(a, -clip, clip) (arm rad, fingers m)";
+    "target = base_target + c, c += smoothing * (residual_scale * clamp(a, -clip, clip) - c) each step, c = 0 at reset (arm rad, fingers m; smoothing 1 unless the interface names it)";
 
 /// The `action_mapping` text of `interface`.
 pub fn action_mapping(interface: &ActionInterface) -> &'static str {

@@ -145,8 +145,8 @@ def test_a_memory_smoke_policy_exports_its_history_and_runs_in_rust(tmp_path):
     """A policy with memory (`--history-frames 4`) trains on the env's history (4 frames of 23
     observations and 9 previous actions), exports that input length and `history_frames` in its
     contract, and the Rust runtime runs it (its controller keeps the same history): an episode in the
-    core, on the QP base the shipped policy corrects."""
-    interface = "residual:ik-qp-fault-aware:0.05:0.005"
+    core, on the QP base the shipped policy corrects, through its low-pass."""
+    interface = "residual:ik-qp-fault-aware:0.05:0.005:0.5"
     args = ppo.parse_args(["--smoke", "--exp-name", "mem", "--run-dir", str(tmp_path), "--faults", "all",
                            "--action-interface", interface, "--history-frames", "4"])
     ppo.train(args)
@@ -154,6 +154,7 @@ def test_a_memory_smoke_policy_exports_its_history_and_runs_in_rust(tmp_path):
     model = onnx.load(str(policy))
     meta = {p.key: p.value for p in model.metadata_props}
     assert (meta["history_frames"], meta["obs_dim"]) == ("4", str(4 * (23 + 9)))
+    assert meta["action_interface"] == interface
     assert model.graph.input[0].type.tensor_type.shape.dim[1].dim_value == 128
     proc = subprocess.run(
         [str(ftc_binary()), "episode", "--controller", str(policy), "--scenario", "permanent"],

@@ -13,11 +13,13 @@ use crate::error::Result;
 use crate::physics::NUM_JOINTS;
 use crate::task::{apply_residual, fnv1a64, ResidualAction, ACTION_DIM};
 
-/// A residual policy's base controller and its last targets.
+/// A residual policy's base controller, its last targets and the policy's
+/// smoothed correction of them.
 pub struct ResidualBase {
     action: ResidualAction,
     base: IkBaseline,
     base_targets: [f64; NUM_JOINTS],
+    correction: [f64; NUM_JOINTS],
 }
 
 impl ResidualBase {
@@ -31,6 +33,7 @@ impl ResidualBase {
             base: IkBaseline::new(action.base, ik, task)?,
             action,
             base_targets: [0.0; NUM_JOINTS],
+            correction: [0.0; NUM_JOINTS],
         })
     }
 
@@ -53,6 +56,13 @@ impl ResidualBase {
     pub fn reset(&mut self, start: &[f64; NUM_JOINTS]) {
         self.base.reset(start);
         self.base_targets = *start;
+        self.correction = [0.0; NUM_JOINTS];
+    }
+
+    /// The policy's correction of the base's targets after the last step
+    /// (7 rad, 2 m).
+    pub fn correction(&self) -> &[f64; NUM_JOINTS] {
+        &self.correction
     }
 
     /// One control step: the base's targets for `input`, corrected by
@@ -66,7 +76,15 @@ impl ResidualBase {
         out: &mut [f64; NUM_JOINTS],
     ) -> usize {
         self.base.update(input, &mut self.base_targets);
-        apply_residual(&self.base_targets, action, &self.action, limits, task, out)
+        apply_residual(
+            &self.base_targets,
+            action,
+            &self.action,
+            &mut self.correction,
+            limits,
+            task,
+            out,
+        )
     }
 }
 

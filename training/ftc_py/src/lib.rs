@@ -362,8 +362,8 @@ impl VecEnv {
     }
 
     /// How actions become joint targets: `increment` (the authors' mapping)
-    /// or `residual:<ik mode>:<arm rad>:<finger m>` (corrections of that IK
-    /// controller's targets).
+    /// or `residual:<ik mode>:<arm rad>:<finger m>[:<smoothing>]`
+    /// (corrections of that IK controller's targets, low-passed).
     #[getter]
     fn action_interface(&self) -> String {
         self.env.action_interface().spec()
