@@ -155,15 +155,13 @@ def test_ctrl_c_stops_the_graph_cleanly(probe: Probe, ftc) -> None:
         assert probe.spin_until(lambda: len(statuses) >= 10, 60.0), (
             "no episode status from the launched graph"
         )
-        # The graph runs: its statuses arrive. (Not asserted here: the node names. Traced
-        # with rclpy's get_node_names every 50 ms: a launched node is listed at 0.2 s or at
-        # 1.2 s (one heartbeat period later), but in about 1 launch in 6 a child (panda_sim,
-        # or both children) is never listed. Captured on the wire (issue 15): Fast DDS
-        # acknowledges every SEDP publication of that child, yet never lists its writers
-        # (rclpy's graph has none of them) nor answers its ros_discovery_info heartbeats;
-        # no Fast DDS warning is logged. Not the stale participants a missing dispose left
-        # (fixed, rustdds-0.15.1-dispose-key-hash.patch). The names are asserted in
-        # test_panda_sim.py, whose nodes the test harness starts.)
+        # The graph runs: its statuses arrive. (Not asserted here: the node names. This
+        # probe starts its participant just before the launch, and in 2 to 3 launches in
+        # 10 the two discover each other so that rclpy lists none of the launched nodes,
+        # though their topics reach it (issue 15; measured after
+        # rustdds-0.15.1-push-history-to-late-readers.patch, which fixed the case of an
+        # observer that was up first: test_an_observer_already_up_lists_every_launched_node).
+        # The names are asserted in test_panda_sim.py, whose nodes the test harness starts.)
         assert proc.poll() is None, "ftc launch ended before it was interrupted"
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)
@@ -194,7 +192,6 @@ def test_a_kept_graph_follows_the_episodes_others_start_until_ctrl_c(probe: Prob
         probe.spin_for(1.0)
         # ... and the graph stays: a ROS user starts the next one.
         assert proc.poll() is None, "ftc launch --keep-running ended after its episode"
-        # Graph discovery (ros_discovery_info) may lag the first samples on a loaded box.
         # (Node names not asserted: see the Ctrl-C test above, issue 15.)
         first = statuses.last.episode
         resp = probe.call(
@@ -272,3 +269,36 @@ def test_the_demo_runs_four_acts_over_the_graph(ftc) -> None:
     domains = re.findall(r"graph: domain (\d+), lockstep", proc.stdout)
     assert len(set(domains)) == 4, f"the acts shared a domain: {domains}"
     print(proc.stdout)
+
+
+def test_an_observer_already_up_lists_every_launched_node(probe: Probe, ftc) -> None:
+    """The regression behind rustdds-0.15.1-push-history-to-late-readers.patch. An rclpy
+    participant that was up first now and then never listed a launched node, nor its
+    topics: RustDDS pushed a new SEDP sample to the Fast DDS reader it had just matched
+    before the older ones, which waited for the repair, and Fast DDS acknowledged them all
+    but reported only the first few to its discovery. Measured by hand (issue 15): 3 of 58
+    such launches before the fix, 0 of 100 after; the patch's own test in RustDDS checks
+    the order on the wire. This one is a statistical guard: eight launches, each listed
+    whole, by an observer whose own discovery has settled."""
+    exe, bin_dir = ftc
+    probe.spin_for(3.0)
+    for launch in range(8):
+        args = launch_args(exe, bin_dir, probe.domain, "--controller", "ik", "--keep-running")
+        args += ["--scenario", "no_fault", "--stepping", "lockstep"]
+        proc = subprocess.Popen(
+            args, cwd=REPO, env=env_for(probe.domain), stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True,
+        )
+        try:
+            listed = probe.spin_until(
+                lambda: probe.has_node("panda_sim") and probe.has_node("ik_baseline"), 10.0
+            )
+            topics = probe.topic_types()
+        finally:
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=30)
+        assert proc.returncode == 0, f"stdout:\n{out}\nstderr:\n{err}"
+        assert listed, f"launch {launch}: the graph lists {probe.node_names()}"
+        assert "/joint_states" in topics, f"launch {launch}: topics {sorted(topics)}"
+        assert_all_gone(probe, child_pids(err))
+        probe.spin_for(1.0)
