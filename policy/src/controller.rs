@@ -194,9 +194,15 @@ impl PolicyController {
             }
             Some(base) => {
                 let mut targets = self.targets;
-                // The base steps either way (it keeps the episode's time);
-                // a refused step keeps the old targets.
-                base.targets(input, &action, limits, &self.task, &mut targets);
+                // The base steps either way (it keeps the episode's time,
+                // and its correction filter takes a refused step as a zero
+                // action); a refused step keeps the old targets.
+                let taken = if acted.is_ok() {
+                    action
+                } else {
+                    [0.0; ACTION_DIM]
+                };
+                base.targets(input, &taken, limits, &self.task, &mut targets);
                 acted?;
                 self.targets = targets;
             }

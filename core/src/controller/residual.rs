@@ -59,11 +59,6 @@ impl ResidualBase {
         self.correction = [0.0; NUM_JOINTS];
     }
 
-    /// The policy's correction of the base's targets after the last step
-    /// (7 rad, 2 m).
-    pub fn correction(&self) -> &[f64; NUM_JOINTS] {
-        &self.correction
-    }
 
     /// One control step: the base's targets for `input`, corrected by
     /// `action`, into `out`. Returns the count of non-finite action values.
