@@ -59,7 +59,6 @@ impl ResidualBase {
         self.correction = [0.0; NUM_JOINTS];
     }
 
-
     /// One control step: the base's targets for `input`, corrected by
     /// `action`, into `out`. Returns the count of non-finite action values.
     pub fn targets(
