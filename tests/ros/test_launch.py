@@ -33,6 +33,7 @@ from ros_interfaces import ResetEpisode
 
 NODES = [SIM, IK, POLICY]
 GRAPH_NODES = ["panda_sim", "ik_baseline", "ppo_policy", "ftc_launch"]
+LAUNCHED = ("panda_sim", "ik_baseline", "ftc_launch")  # ftc launch --controller ik*
 SHIPPED_POLICY = "policies/default.onnx"
 TIMEOUT_S = 240.0
 
@@ -155,13 +156,10 @@ def test_ctrl_c_stops_the_graph_cleanly(probe: Probe, ftc) -> None:
         assert probe.spin_until(lambda: len(statuses) >= 10, 60.0), (
             "no episode status from the launched graph"
         )
-        # The graph runs: its statuses arrive. (Not asserted here: the node names. This
-        # probe starts its participant just before the launch, and in 2 to 3 launches in
-        # 10 the two discover each other so that rclpy lists none of the launched nodes,
-        # though their topics reach it (issue 15; measured after
-        # rustdds-0.15.1-push-history-to-late-readers.patch, which fixed the case of an
-        # observer that was up first: test_an_observer_already_up_lists_every_launched_node).
-        # The names are asserted in test_panda_sim.py, whose nodes the test harness starts.)
+        # The graph runs: its statuses arrive, and its nodes are listed.
+        assert probe.spin_until(lambda: all(probe.has_node(n) for n in LAUNCHED), 10.0), (
+            f"the graph lists {probe.node_names()}"
+        )
         assert proc.poll() is None, "ftc launch ended before it was interrupted"
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)
@@ -192,7 +190,9 @@ def test_a_kept_graph_follows_the_episodes_others_start_until_ctrl_c(probe: Prob
         probe.spin_for(1.0)
         # ... and the graph stays: a ROS user starts the next one.
         assert proc.poll() is None, "ftc launch --keep-running ended after its episode"
-        # (Node names not asserted: see the Ctrl-C test above, issue 15.)
+        assert all(probe.has_node(n) for n in LAUNCHED), (
+            f"the graph lists {probe.node_names()}"
+        )
         first = statuses.last.episode
         resp = probe.call(
             ResetEpisode, "/panda_sim/reset_episode", ResetEpisode.Request(seed=2, scenario="permanent")
@@ -214,6 +214,43 @@ def test_a_kept_graph_follows_the_episodes_others_start_until_ctrl_c(probe: Prob
     assert f"episode {first} (no_fault, seed 1): opened at" in err, err
     assert f"episode {first + 1} (permanent, seed 2): not opened" in err, err
     assert_all_gone(probe, child_pids(err))
+
+
+def test_an_observer_started_with_the_launch_hears_and_lists_it(probe: Probe, ftc) -> None:
+    """The regression behind the SEDP writers' pull mode (third_party/README.md). An rclpy
+    participant started just before ``ftc launch`` now and then got none of the episode
+    statuses and listed none of the launched nodes for seconds (until the episode had
+    ended), though it had acknowledged every SEDP sample of theirs: RustDDS pushed SEDP
+    samples before Fast DDS had matched its writers, Fast DDS dropped those and kept the
+    later ones, and then left some of the repaired ones out of its discovery. Measured by
+    hand under load (three busy loops on the two cores): 22 of 360 launches before, 0 of
+    120 after. A statistical guard: eight launches, each with a participant of its own,
+    started as the launch is."""
+    exe, bin_dir = ftc
+    for launch in range(8):
+        observer = Probe(probe.domain, name=f"ftc_test_observer_{launch}")
+        try:
+            statuses = EpisodeStatuses(observer)
+            args = launch_args(exe, bin_dir, probe.domain, "--controller", "ik-closed-loop")
+            args += ["--scenario", "no_fault", "--stepping", "realtime"]
+            proc = subprocess.Popen(
+                args, cwd=REPO, env=env_for(probe.domain), stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE, text=True,
+            )
+            try:
+                # The realtime episode takes 5 s: both must happen well within it.
+                heard = observer.spin_until(lambda: len(statuses) >= 10, 3.0)
+                listed = observer.spin_until(lambda: all(observer.has_node(n) for n in LAUNCHED), 3.0)
+                names = observer.node_names()
+            finally:
+                proc.send_signal(signal.SIGINT)
+                out, err = proc.communicate(timeout=30)
+        finally:
+            observer.close()
+        assert proc.returncode == 130, f"stdout:\n{out}\nstderr:\n{err}"
+        assert heard, f"launch {launch}: {len(statuses)} episode statuses"
+        assert listed, f"launch {launch}: the graph lists {names}"
+        assert_all_gone(probe, child_pids(err))
 
 
 def test_errors_exit_2_with_a_reason(probe: Probe, ftc, tmp_path: Path) -> None:
