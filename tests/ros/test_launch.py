@@ -239,8 +239,8 @@ def test_an_observer_started_with_the_launch_hears_and_lists_it(probe: Probe, ft
             )
             try:
                 # The realtime episode takes 5 s: both must happen well within it.
-                heard = observer.spin_until(lambda: len(statuses) >= 10, 3.0)
-                listed = observer.spin_until(lambda: all(observer.has_node(n) for n in LAUNCHED), 3.0)
+                heard = observer.spin_until(lambda s=statuses: len(s) >= 10, 3.0)
+                listed = observer.spin_until(lambda o=observer: all(o.has_node(n) for n in LAUNCHED), 3.0)
                 names = observer.node_names()
             finally:
                 proc.send_signal(signal.SIGINT)
