@@ -224,7 +224,7 @@ def test_an_observer_started_with_the_launch_hears_and_lists_it(probe: Probe, ft
     samples before Fast DDS had matched its writers, Fast DDS dropped those and kept the
     later ones, and then left some of the repaired ones out of its discovery. Measured by
     hand under load (three busy loops on the two cores): 22 of 360 launches before, 0 of
-    120 after. A statistical guard: eight launches, each with a participant of its own,
+    240 after. A statistical guard: eight launches, each with a participant of its own,
     started as the launch is."""
     exe, bin_dir = ftc
     for launch in range(8):
