@@ -219,8 +219,8 @@ def test_a_kept_graph_follows_the_episodes_others_start_until_ctrl_c(probe: Prob
 def test_an_observer_started_with_the_launch_hears_and_lists_it(probe: Probe, ftc) -> None:
     """The regression behind the SEDP writers' pull mode (third_party/README.md). An rclpy
     participant started just before ``ftc launch`` now and then got none of the episode
-    statuses and listed none of the launched nodes for seconds (until the episode had
-    ended), though it had acknowledged every SEDP sample of theirs: RustDDS pushed SEDP
+    statuses and did not list ik_baseline for seconds (until the episode had ended),
+    though it had acknowledged every SEDP sample of theirs: RustDDS pushed SEDP
     samples before Fast DDS had matched its writers, Fast DDS dropped those and kept the
     later ones, and then left some of the repaired ones out of its discovery. Measured by
     hand under load (three busy loops on the two cores): 22 of 360 launches before, 0 of
