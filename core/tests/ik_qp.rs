@@ -10,7 +10,7 @@ use ftc_core::controller::{
     run_episode, Controller, ControllerInput, IkBaseline, IkBaselineConfig, IkMode,
 };
 use ftc_core::env::{DrawerEnv, FaultPlan};
-use ftc_core::fault::{derive_seed, Scenario};
+use ftc_core::fault::{derive_seed, FaultModel, Scenario};
 use ftc_core::physics::NUM_JOINTS;
 use ftc_core::report::retarget;
 
@@ -231,4 +231,33 @@ fn a_fault_the_detector_names_only_in_the_pull_still_reaches_again() {
     assert!(strict[0], "episode 25 lost: {strict:?}");
     let n = strict.iter().filter(|s| **s).count();
     assert!(n >= 6, "{n} of {} strict successes", lost.len());
+}
+
+#[test]
+fn a_limp_wrist_that_settles_by_turns_does_not_repeat_a_fruitless_grasp_search() {
+    // A limp panda_joint6 sags and settles by turns; each time it moved the
+    // mode forgot its last search, and each time it settled it searched the
+    // grasp set again: 34 searches of 30 ms in one episode, none finding a
+    // grasp, 61 % of `ftc eval`'s time over the limp matrix. A search that
+    // found nothing now stands until the failed joint has drifted 0.05 rad:
+    // 9 searches in each of these episodes, the joint settling 0.02 to
+    // 0.7 rad from where it last settled.
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let loaded = Scenario::load_named("permanent", &names).unwrap();
+    env.set_fault_plan(FaultPlan::Scenario(retarget(
+        &loaded,
+        Some("panda_joint6"),
+        Some(&FaultModel::Limp),
+    )));
+    let mut c = controller(&env, IkMode::QpFaultAware);
+    for i in 0..2 {
+        env.reset(derive_seed(0, i));
+        run_episode(&mut env, &mut c, true);
+        let searches = c.grasp_searches();
+        assert!(
+            (1..=15).contains(&searches),
+            "episode {i}: {searches} grasp searches"
+        );
+    }
 }

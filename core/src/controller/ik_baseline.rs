@@ -246,6 +246,11 @@ pub struct IkBaseline {
     reach: Option<ReachPlan>,
     /// The failed set and the arm (rad) of the last reach search.
     reach_attempt: Option<([bool; 7], JointVector)>,
+    /// The failed set and the arm (rad) of the last search that found no
+    /// grasp, kept while a failed joint moves (unlike `reach_attempt`).
+    no_grasp: Option<([bool; 7], JointVector)>,
+    /// Grasp-set searches run this episode.
+    grasp_searches: u32,
     /// Episode time at which the trajectory's clock started, s (moved on by
     /// a reach restart).
     trajectory_start_s: f64,
@@ -284,6 +289,8 @@ impl IkBaseline {
             held_free_axes: None,
             reach: None,
             reach_attempt: None,
+            no_grasp: None,
+            grasp_searches: 0,
             trajectory_start_s: 0.0,
             reach_restarts: 0,
             gate_waited_s: 0.0,
@@ -316,6 +323,12 @@ impl IkBaseline {
     /// The `ik` mode's planned joint targets, one row per control step.
     pub fn plan(&self) -> &[[f64; NUM_JOINTS]] {
         &self.plan
+    }
+
+    /// How many grasp-set searches (tens of IK solves each) the QP
+    /// fault-aware modes have run this episode.
+    pub fn grasp_searches(&self) -> u32 {
+        self.grasp_searches
     }
 
     /// The QP modes' solver (its last solve's info and failure count).
@@ -568,6 +581,12 @@ impl IkBaseline {
     }
 }
 
+/// Whether a failed joint (not `usable`) is more than [`REPLAN_DRIFT_RAD`]
+/// from where `from` held it, with the arm at `q` (rad).
+fn failed_drifted(usable: &[bool; 7], from: &JointVector, q: &JointVector) -> bool {
+    (0..7).any(|i| !usable[i] && (from[i] - q[i]).abs() > REPLAN_DRIFT_RAD)
+}
+
 impl IkBaseline {
     /// Plans the reach around the failed joints (QP fault-aware modes, before
     /// the grasp): when the failed set changes, or a failed joint has moved
@@ -607,9 +626,9 @@ impl IkBaseline {
         // Against the last attempt, found or not: a search that found no
         // grasp is not repeated every cycle.
         let new_failures = self.reach_attempt.is_none_or(|(mask, _)| mask != *usable);
-        let drifted = self.reach_attempt.is_some_and(|(_, from)| {
-            (0..7).any(|i| !usable[i] && (from[i] - base[i]).abs() > REPLAN_DRIFT_RAD)
-        });
+        let drifted = self
+            .reach_attempt
+            .is_some_and(|(_, from)| failed_drifted(usable, &from, base));
         if !(new_failures || drifted) {
             return false;
         }
@@ -624,7 +643,20 @@ impl IkBaseline {
         let Some(traj) = self.trajectory.as_ref() else {
             return restart;
         };
+        // Whether a grasp exists is a question of where the failed joints
+        // are held, so a search that found none is not run again until they
+        // have drifted: a limp wrist that sags and settles by turns (it
+        // clears `reach_attempt` each time it moves) repeated a fruitless
+        // 30 ms search every other cycle, 34 times an episode.
+        if self
+            .no_grasp
+            .is_some_and(|(mask, at)| mask == *usable && !failed_drifted(usable, &at, base))
+        {
+            self.reach = None;
+            return restart;
+        }
         let (_, grasp, pulled) = traj.key_poses();
+        self.grasp_searches += 1;
         let search = search_grasp(
             &self.kin,
             &self.cfg.ik_qp,
@@ -637,6 +669,9 @@ impl IkBaseline {
             },
             REACH_PLAN_SEED,
         );
+        if search.plan.is_none() {
+            self.no_grasp = Some((*usable, *base));
+        }
         self.reach = search.plan.and_then(|g| {
             g.pregrasp.map(|pregrasp| ReachPlan {
                 usable: *usable,
@@ -692,6 +727,8 @@ impl Controller for IkBaseline {
         self.held_free_axes = None;
         self.reach = None;
         self.reach_attempt = None;
+        self.no_grasp = None;
+        self.grasp_searches = 0;
         self.trajectory_start_s = 0.0;
         self.reach_restarts = 0;
         self.gate_waited_s = 0.0;
