@@ -73,8 +73,12 @@ fn qp_commands_stay_within_their_shares_of_the_velocity_and_acceleration_limits(
                     let prev = previous;
                     for i in 0..7 {
                         if failed[i] {
-                            // Commanded where it is, not fought.
-                            assert_eq!(out[i], st.position[i], "{mode:?} joint {i}");
+                            // Commanded where it is, not fought: at rest its
+                            // filtered angle, which integrates the sampled
+                            // velocity (1 mrad off here while a stuck drive
+                            // creeps to its value).
+                            let off = (out[i] - st.position[i]).abs();
+                            assert!(off < 3e-3, "{mode:?} joint {i}: commanded {off} rad off");
                             continue;
                         }
                         // A healthy joint's command moves by the QP's step.

@@ -74,3 +74,34 @@ fn a_perturbed_world_has_no_task_version() {
     let e = task_version(&p.apply(&cfg)).unwrap_err().to_string();
     assert!(e.contains("perturbed"), "{e}");
 }
+
+#[test]
+fn a_noisy_angle_of_a_stuck_joint_does_not_shake_the_hand_into_a_reflex() {
+    // The `permanent` episodes (seed 0) that `ik-qp-fault-aware` lost to a
+    // cartesian reflex under `obs_noise=0.005` (84 % strict on the row): it
+    // took the stuck panda_joint3 at its noisy measured angle each cycle, and
+    // moved the other joints to make up for the noise, shaking the hand while
+    // it squeezed the bar. The failed joint's angle is now filtered with its
+    // measured velocity: `ftc eval` measures 100 % on the row.
+    let cfg = Arc::new(TaskConfig::shipped().unwrap());
+    let names = cfg.joint_names();
+    let sc = Scenario::load_named("permanent", &names).unwrap();
+    let c = Arc::clone(&cfg);
+    let make = move || -> ftc_core::error::Result<Box<dyn Controller>> {
+        Ok(Box::new(IkBaseline::new(
+            IkMode::QpFaultAware,
+            IkBaselineConfig::shipped()?,
+            Arc::clone(&c),
+        )?))
+    };
+    let lost = [20, 24, 30, 32, 37, 38, 42, 46];
+    let plan: Vec<(&Scenario, Range<usize>)> = lost.iter().map(|&i| (&sc, i..i + 1)).collect();
+    let noisy = Perturbation::parse("obs_noise=0.005").unwrap();
+    let out = evaluate_episodes_perturbed(&cfg, &make, false, &plan, 0, &noisy).unwrap();
+    let strict = out.iter().flatten().filter(|o| o.success_strict).count();
+    assert!(
+        strict >= 7,
+        "{strict} of {} strict successes: {out:?}",
+        lost.len()
+    );
+}

@@ -48,6 +48,10 @@ const CLOSE_OFF_BAR_M: f64 = 0.02;
 const SHUT_DRAWER_M: f64 = 0.01;
 /// Seed of the reach planner's IK restarts: plans are deterministic.
 const REACH_PLAN_SEED: u64 = 0x5eed;
+/// Gain of the failed joints' angle estimate on the measured angle, per
+/// control cycle (the rest follows the measured velocity): noise on the
+/// measured angle reaches the estimate at √(g/(2−g)) ≈ 0.23 of its σ.
+const FAILED_ANGLE_GAIN: f64 = 0.1;
 
 /// The grasp frame's orientation (base frame): x along the bar.
 fn grasp_frame_of(traj: &DrawerTrajectory) -> nalgebra::UnitQuaternion<f64> {
@@ -260,6 +264,9 @@ pub struct IkBaseline {
     gate_waited_s: f64,
     /// The QP modes' last control step with each joint failed.
     last_failed_step: [Option<u32>; 7],
+    /// Each failed joint's angle estimate (rad) and the velocity it was
+    /// measured with (rad/s), while it is failed (QP fault-aware modes).
+    failed_angle: [Option<(f64, f64)>; 7],
 }
 
 impl IkBaseline {
@@ -295,6 +302,7 @@ impl IkBaseline {
             reach_restarts: 0,
             gate_waited_s: 0.0,
             last_failed_step: [None; 7],
+            failed_angle: [None; 7],
             previous_step: JointVector::zeros(),
             max_velocity,
             detector: FaultDetector::new(cfg.detect_threshold_rad, cfg.detect_window_steps),
@@ -437,10 +445,28 @@ impl IkBaseline {
                 *ok = false;
             }
         }
+        // A failed joint is taken where it is. At rest, where its measured
+        // angle and velocity say, filtered, because the QP moves the other
+        // joints to make up for every bit of it: noise of σ 0.005 rad on the
+        // measured angle of a stuck panda_joint3 shook the hand by
+        // millimetres each cycle while it squeezed the bar, past the 40 N
+        // reflex threshold (84 % strict on `permanent`). Moving (a stuck
+        // drive travelling), as measured: the filter's lag there cost two
+        // `fault_mid_motion` episodes of the oracle.
         let mut base = reference;
         for i in 0..7 {
-            if !usable[i] {
-                base[i] = measured[i];
+            self.failed_angle[i] = (!usable[i]).then(|| {
+                let v = input.velocity[i];
+                let settled = v.abs() <= FAILED_SETTLED_RAD_S;
+                let filtered = self.failed_angle[i].filter(|_| settled);
+                let angle = filtered.map_or(measured[i], |(angle, v_last)| {
+                    let predicted = angle + 0.5 * (v + v_last) * self.dt;
+                    predicted + FAILED_ANGLE_GAIN * (measured[i] - predicted)
+                });
+                (angle, v)
+            });
+            if let Some((angle, _)) = self.failed_angle[i] {
+                base[i] = angle;
             }
         }
         let exogenous: [Option<f64>; 7] =
@@ -450,7 +476,7 @@ impl IkBaseline {
         // under load.
         for i in 0..7 {
             if !usable[i] {
-                self.posture[i] = measured[i];
+                self.posture[i] = base[i];
             }
         }
         // The trajectory's own clock: restarted when a fault before the
@@ -541,7 +567,7 @@ impl IkBaseline {
                 self.posture = reach.grasp.grasp;
                 for i in 0..7 {
                     if !usable[i] {
-                        self.posture[i] = measured[i];
+                        self.posture[i] = base[i];
                     }
                 }
             }
@@ -575,7 +601,7 @@ impl IkBaseline {
         let next = base + x;
         for i in 0..7 {
             // A failed joint is not fought: it is commanded where it is.
-            out[i] = if usable[i] { next[i] } else { measured[i] };
+            out[i] = if usable[i] { next[i] } else { base[i] };
         }
         self.reference = Some(next);
     }
@@ -733,6 +759,7 @@ impl Controller for IkBaseline {
         self.reach_restarts = 0;
         self.gate_waited_s = 0.0;
         self.last_failed_step = [None; 7];
+        self.failed_angle = [None; 7];
         self.previous_step = JointVector::zeros();
         if self.mode == IkMode::Planned && self.trajectory.is_some() {
             self.make_plan(&q0);
