@@ -173,7 +173,7 @@ fn a_fault_during_the_reach_restarts_it_from_where_the_hand_is() {
     // A stuck drive striking mid-reach throws the hand tens of centimetres
     // off a path that runs on the clock; without a restart the oracle QP
     // closed its fingers in the air (15 % strict on `fault_mid_motion`).
-    // `ftc eval` now measures 99 % (the restart while the fingers close too).
+    // `ftc eval` now measures 98 % (the restart while the fingers close too).
     let strict = strict_successes("fault_mid_motion", None, IkMode::QpFaultAwareOracle, 13, 10);
     assert!(strict >= 7, "{strict} of 10 strict successes");
 }
@@ -213,7 +213,7 @@ fn a_fault_while_the_fingers_close_reaches_again_instead_of_closing_on_air() {
     // fingers closed on air and the pull dragged nothing (92 % on the row).
     // The reach now restarts when a fault moves the hand off the bar while
     // the fingers close (or in a pull that has not moved the drawer):
-    // `ftc eval` measures 99 %.
+    // `ftc eval` measures 98 %.
     let lost = [18, 25, 49, 65, 76, 82, 98];
     let strict = strict_episodes("fault_mid_motion", IkMode::QpFaultAwareOracle, 0, &lost);
     let strict = strict.iter().filter(|s| **s).count();
