@@ -11,18 +11,26 @@ use ftc_core::fault::Scenario;
 use ftc_core::perturb::Perturbation;
 use ftc_core::task::task_version;
 
+/// Makes an IK controller of `mode` for each evaluation thread.
+fn ik_maker(
+    cfg: &Arc<TaskConfig>,
+    mode: IkMode,
+) -> impl Fn() -> ftc_core::error::Result<Box<dyn Controller>> + Sync {
+    let cfg = Arc::clone(cfg);
+    move || -> ftc_core::error::Result<Box<dyn Controller>> {
+        Ok(Box::new(IkBaseline::new(
+            mode,
+            IkBaselineConfig::shipped()?,
+            Arc::clone(&cfg),
+        )?))
+    }
+}
+
 fn run(p: Option<&str>) -> Vec<EpisodeOutcome> {
     let cfg = Arc::new(TaskConfig::shipped().unwrap());
     let names = cfg.joint_names();
     let sc = Scenario::load_named("no_fault", &names).unwrap();
-    let c = Arc::clone(&cfg);
-    let make = move || -> ftc_core::error::Result<Box<dyn Controller>> {
-        Ok(Box::new(IkBaseline::new(
-            IkMode::FaultAware,
-            IkBaselineConfig::shipped()?,
-            Arc::clone(&c),
-        )?))
-    };
+    let make = ik_maker(&cfg, IkMode::FaultAware);
     let plan: Vec<(&Scenario, Range<usize>)> = vec![(&sc, 0..4)];
     let mut out = match p {
         None => evaluate_episodes(&cfg, &make, false, &plan, 9).unwrap(),
@@ -86,14 +94,7 @@ fn a_noisy_angle_of_a_stuck_joint_does_not_shake_the_hand_into_a_reflex() {
     let cfg = Arc::new(TaskConfig::shipped().unwrap());
     let names = cfg.joint_names();
     let sc = Scenario::load_named("permanent", &names).unwrap();
-    let c = Arc::clone(&cfg);
-    let make = move || -> ftc_core::error::Result<Box<dyn Controller>> {
-        Ok(Box::new(IkBaseline::new(
-            IkMode::QpFaultAware,
-            IkBaselineConfig::shipped()?,
-            Arc::clone(&c),
-        )?))
-    };
+    let make = ik_maker(&cfg, IkMode::QpFaultAware);
     let lost = [20, 24, 30, 32, 37, 38, 42, 46];
     let plan: Vec<(&Scenario, Range<usize>)> = lost.iter().map(|&i| (&sc, i..i + 1)).collect();
     let noisy = Perturbation::parse("obs_noise=0.005").unwrap();
