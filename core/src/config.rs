@@ -74,10 +74,26 @@ pub struct SceneConfig {
     pub restitution: f64,
     /// Solver iterations per physics step.
     pub solver_iterations: usize,
+    /// When the arm's joint-space mass matrix is rebuilt within a physics
+    /// step (docs/benchmarks.md: once a step costs a third less and moves
+    /// the trajectories by micrometres).
+    pub mass_matrix_update: MassMatrixUpdate,
     /// rapier's contact prediction distance, m: contacts are generated this
     /// far ahead of touching (for stability), but only touching ones count
     /// as a grasp (`robot.grasp_contact_distance_m`).
     pub contact_prediction_m: f64,
+}
+
+/// When rapier rebuilds a multibody's mass matrix (with its semi-implicit
+/// Coriolis terms) and factorisations within a physics step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MassMatrixUpdate {
+    /// At every solver iteration (substep): rapier's default.
+    EverySubstep,
+    /// Once, at the step's start; the substeps reuse it for the free
+    /// accelerations, as MuJoCo builds its mass matrix once per time step.
+    OncePerStep,
 }
 
 /// Timing of the task.
