@@ -39,10 +39,11 @@ scene:
   friction: 1.0
   restitution: 0.0
   solver_iterations: 4
-  # The arm's mass matrix and its factorisations once per physics step,
-  # not at each of the 4 substeps: a third of a step's cost, and
-  # trajectories within micrometres (docs/benchmarks.md, session 18).
-  mass_matrix_update: once_per_step
+  # The arm's and the drawer's mass matrices once per physics step, not
+  # at each of the 4 substeps, as MuJoCo builds its mass matrix once
+  # per time step: docs/benchmarks.md (session 18) gives the cost and
+  # the accuracy (and why the accelerations stay per substep).
+  multibody_dynamics_update: mass_matrix_once_per_step
   # rapier's default is 0.02 m: contacts that far apart reach the solver. A
   # grasp counts only touching contacts (robot.grasp_contact_distance_m).
   contact_prediction_m: 0.005

@@ -74,26 +74,39 @@ pub struct SceneConfig {
     pub restitution: f64,
     /// Solver iterations per physics step.
     pub solver_iterations: usize,
-    /// When the arm's joint-space mass matrix is rebuilt within a physics
-    /// step (docs/benchmarks.md: once a step costs a third less and moves
-    /// the trajectories by micrometres).
-    pub mass_matrix_update: MassMatrixUpdate,
+    /// What of the multibodies' dynamics is rebuilt at each substep
+    /// (docs/benchmarks.md, session 18: the cost and the accuracy of each).
+    pub multibody_dynamics_update: MultibodyDynamicsUpdate,
     /// rapier's contact prediction distance, m: contacts are generated this
     /// far ahead of touching (for stability), but only touching ones count
     /// as a grasp (`robot.grasp_contact_distance_m`).
     pub contact_prediction_m: f64,
 }
 
-/// When rapier rebuilds a multibody's mass matrix (with its semi-implicit
-/// Coriolis terms) and factorisations within a physics step.
+/// What of the arm's and the drawer's dynamics rapier rebuilds at each of a
+/// physics step's substeps (`scene.solver_iterations`); rapier's
+/// `MultibodyDynamicsUpdate`. Poses, velocities and the free accelerations
+/// (gravity, Coriolis forces) move at every substep whatever the choice.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum MassMatrixUpdate {
-    /// At every solver iteration (substep): rapier's default.
+pub enum MultibodyDynamicsUpdate {
+    /// The mass matrix and its factorisations at every substep: rapier's
+    /// default.
     EverySubstep,
-    /// Once, at the step's start; the substeps reuse it for the free
-    /// accelerations, as MuJoCo builds its mass matrix once per time step.
-    OncePerStep,
+    /// The mass matrix and its factorisations once per physics step, as
+    /// MuJoCo builds its mass matrix once per time step.
+    MassMatrixOncePerStep,
+}
+
+impl MultibodyDynamicsUpdate {
+    /// rapier's name of the same choice.
+    pub fn to_rapier(self) -> rapier3d::dynamics::MultibodyDynamicsUpdate {
+        use rapier3d::dynamics::MultibodyDynamicsUpdate as R;
+        match self {
+            Self::EverySubstep => R::EverySubstep,
+            Self::MassMatrixOncePerStep => R::MassMatrixOncePerStep,
+        }
+    }
 }
 
 /// Timing of the task.

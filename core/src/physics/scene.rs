@@ -8,7 +8,7 @@ use super::builder::{build_urdf, BuildOptions, CollisionClass, LinkBody};
 use super::collision::{self, FLOOR_GROUP};
 use super::convert::{from_pose, from_vec, to_vec};
 use super::snapshot::WorldSnapshot;
-use crate::config::{MassMatrixUpdate, TaskConfig};
+use crate::config::TaskConfig;
 use crate::driver::{Actuation, JointLimits};
 use crate::error::{CoreError, Result};
 use crate::kinematics::ArmKinematics;
@@ -174,10 +174,8 @@ impl PandaScene {
         world.integration_parameters.dt = cfg.timing.physics_dt_s as f32;
         world.integration_parameters.num_solver_iterations = s.solver_iterations.max(1);
         world.integration_parameters.num_internal_pgs_iterations = s.solver_pgs_iterations.max(1);
-        world
-            .integration_parameters
-            .multibody_mass_matrix_every_substep =
-            s.mass_matrix_update == MassMatrixUpdate::EverySubstep;
+        world.integration_parameters.multibody_dynamics_update =
+            s.multibody_dynamics_update.to_rapier();
         // Contact warm start (rapier's default) on: without it friction is
         // rebuilt from zero every step and a 40 N pinch creeps along the bar
         // under a 6 N pull. Resets stay exact because they restore the
