@@ -5,6 +5,7 @@ episode, and a 2-actor training smoke run exports a valid policy."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import re
@@ -32,6 +33,26 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below `pid`, from /proc (Linux)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(")", 1)[1].split()[1])
+        children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
 
 
 class Cluster:
@@ -75,7 +96,14 @@ class Cluster:
         raise TimeoutError(f"{n} Ray nodes did not come up in {timeout} s (logs in {self.tmp})")
 
     def kill_worker_node(self) -> None:
+        # The node's whole process tree at once, its actors' worker processes included: killing the
+        # process group alone left a running actor alive until it noticed its raylet gone, and with
+        # short chunks its chunk often finished first, so nothing was lost and nothing retried.
+        tree = descendants(self.procs[1].pid)
         os.killpg(self.procs[1].pid, signal.SIGKILL)
+        for pid in tree:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
 
     def stop(self) -> None:
         for p in reversed(self.procs):

@@ -24,6 +24,7 @@ names and wildcards, ``-r FROM:=TO`` topic and service remapping, ``__node``/``_
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -250,7 +251,7 @@ def test_a_refused_command_reaches_rosout_under_the_node_name(probe: Probe, rust
 
 
 def test_a_late_joiner_of_active_policy_gets_the_current_policy_only(
-    probe: Probe, rust_node: RustNodeLauncher
+    probe: Probe, rust_node: RustNodeLauncher, tmp_path: Path
 ) -> None:
     """RustDDS kept every sample of a keep-last-1 transient-local writer while no reader was
     matched, so a late `ros2 topic echo /ppo_policy/active_policy` replayed old policies
@@ -261,10 +262,11 @@ def test_a_late_joiner_of_active_policy_gets_the_current_policy_only(
     from ros_interfaces import ActivePolicy, SwapPolicy
 
     rust_node(POLICY, "ppo_policy")
-    for name in ("paper_reward.onnx", "default.onnx", "paper_reward.onnx"):
-        resp = probe.call(
-            SwapPolicy, "/ppo_policy/swap_policy", SwapPolicy.Request(path=str(REPO / "policies" / name)), timeout=30.0
-        )
+    # Two files the node accepts: the shipped policy and a copy of it under another name.
+    other = tmp_path / "other.onnx"
+    shutil.copyfile(REPO / "policies" / "default.onnx", other)
+    for path in (other, REPO / "policies" / "default.onnx", other):
+        resp = probe.call(SwapPolicy, "/ppo_policy/swap_policy", SwapPolicy.Request(path=str(path)), timeout=30.0)
         assert resp.success, resp.message
     probe.spin_for(0.5)
     latched = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -273,7 +275,7 @@ def test_a_late_joiner_of_active_policy_gets_the_current_policy_only(
     probe.spin_until(lambda: bool(got), 10.0)
     probe.spin_for(1.0)  # anything older would arrive with it
     probe.node.destroy_subscription(sub)
-    assert [m.path.rsplit("/", 1)[-1] for m in got] == ["paper_reward.onnx"], [m.path for m in got]
+    assert [m.path.rsplit("/", 1)[-1] for m in got] == ["other.onnx"], [m.path for m in got]
 
 
 def rosidl_hash(ros_type: str) -> str:
