@@ -10,7 +10,7 @@ observation and action as today's task). Otherwise it refuses and changes nothin
     .venv/bin/python training/migrate_task_version.py policies/default.onnx
     git show ea301cc:assets/task.yaml > assets/task_ea301cc.yaml
     .venv/bin/python training/migrate_task_version.py --trained-on assets/task_ea301cc.yaml \\
-        policies/paper_reward.onnx
+        policies/some_old_policy.onnx
 
 (An old task file must sit in ``assets/`` so that its URDF paths resolve to the same URDFs.)
 Exit status 0 when every file is current afterwards, 2 when one was refused.

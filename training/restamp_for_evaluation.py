@@ -8,7 +8,7 @@ trained on as ``trained_task_version``, with a note saying it was not retrained.
 It refuses a policy whose observation or action layout differs from today's
 contract (those are checked again at load). The graph is unchanged.
 
-    .venv/bin/python training/restamp_for_evaluation.py policies/default.onnx policies/paper_reward.onnx
+    .venv/bin/python training/restamp_for_evaluation.py policies/an_old_policy.onnx
 
 ``--version`` gives today's version by hand; by default it comes from ``ftc_env``.
 """

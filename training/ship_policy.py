@@ -43,6 +43,21 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores{mem}, no GPU"
 
 
+def train_command(run: Path, commit: str, trained_with: dict) -> str:
+    """The one command that trains this run again from its commit.
+
+    `training/train_default.sh` names its runs `default_s<SEED>`; any other run is the trainer's own
+    command line, as it recorded it.
+    """
+    seed = trained_with.get("seed")
+    if run.name == f"default_s{seed}":
+        return f"git checkout {commit[:12]} && SEED={seed} training/train_default.sh"
+    command = trained_with.get("command") or ""
+    if not command.startswith("python "):
+        raise SystemExit(f"ship_policy: {run} records no trainer command ({command!r})")
+    return f"git checkout {commit[:12]} && .venv/bin/{command}"
+
+
 def ship(run: Path, name: str, which: str, evaluation: Path | None) -> dict:
     src = run / f"{which}.onnx"
     model = onnx.load(str(src))
@@ -60,7 +75,7 @@ def ship(run: Path, name: str, which: str, evaluation: Path | None) -> dict:
         "from_run": str(run.relative_to(REPO)) if run.is_relative_to(REPO) else str(run),
         "which": f"{which}.onnx (best.onnx: the iterate with the best strict success over the last "
                  "training episodes; policy.onnx: the last iterate)",
-        "train_command": f"git checkout {commit[:12]} && SEED={trained_with.get('seed')} training/train_default.sh",
+        "train_command": train_command(run, commit, trained_with),
         "command": trained_with.get("command"),
         "git_commit": commit,
         "env_steps": trained_with.get("env_steps"),

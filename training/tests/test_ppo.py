@@ -183,3 +183,14 @@ def test_ship_policy_refuses_a_policy_from_a_dirty_tree(tmp_path):
     with pytest.raises(SystemExit, match="not a clean commit"):
         ship_policy.ship(tmp_path / "dirty", "should_not_exist", "best", None)
     assert sorted((ppo.REPO / "policies").iterdir()) == before
+
+
+def test_ship_policy_names_the_command_that_trained_the_run():
+    """Regression: a run of ppo.py by hand was recorded as made by train_default.sh."""
+    import ship_policy
+
+    trained_with = {"seed": 1, "command": "python training/ppo.py --exp-name paper_s1 --faults paper"}
+    by_hand = ship_policy.train_command(Path("training/runs/paper_s1"), "c22bcae35d3e", trained_with)
+    assert by_hand == "git checkout c22bcae35d3e && .venv/bin/python training/ppo.py --exp-name paper_s1 --faults paper"
+    by_script = ship_policy.train_command(Path("training/runs/default_s1"), "c22bcae35d3e", trained_with)
+    assert by_script == "git checkout c22bcae35d3e && SEED=1 training/train_default.sh"
