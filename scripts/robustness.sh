@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 EPISODES="${EPISODES:-50}"
 SEED="${SEED:-0}"
-SCENARIOS="${SCENARIOS:-no_fault,permanent,works_second_half}"
+SCENARIOS="${SCENARIOS:-no_fault,permanent,intermittent,works_first_half,works_second_half,fault_mid_motion}"
 FTC=./target/release/ftc
 PERTURBATIONS=(
   ""

@@ -21,9 +21,14 @@ plan_max_iterations: 5000
 closed_loop_damping: 0.05
 # Fault detection: a joint whose measured angle stays farther than
 # `threshold_rad` from its command for `window_steps` control steps is
-# declared failed and its Jacobian column removed.
-detect_threshold_rad: 0.15
+# declared failed and its Jacobian column removed; at most `max_failed`
+# joints in an episode (the task's faults strike one joint; when one fails,
+# the healthy joints it jerks lag for a moment too). With one fault at most,
+# 0.12 rad finds a locked joint sooner than 0.15 rad did while its command
+# moved slowly away from it (docs/ik_qp.md, rule 6).
+detect_threshold_rad: 0.12
 detect_window_steps: 15
+detect_max_failed: 1
 # The QP differential IK modes (ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle;
 # core/src/controller/differential_ik_qp.rs): one Clarabel QP per control
 # cycle over the joints' displacement, the Franka's limits as constraints.

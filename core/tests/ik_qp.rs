@@ -129,17 +129,7 @@ fn the_oracle_qp_opens_the_drawer_by_grasping_with_the_papers_fault_on_most_star
 /// Strict successes of `mode` over `n` episodes of `scenario` (its faults
 /// moved to `joint` when given), start poses from `seed`.
 fn strict_successes(scenario: &str, joint: Option<&str>, mode: IkMode, seed: u64, n: u64) -> usize {
-    let mut env = DrawerEnv::shipped().unwrap();
-    let names = env.config().joint_names();
-    let loaded = Scenario::load_named(scenario, &names).unwrap();
-    env.set_fault_plan(FaultPlan::Scenario(retarget(&loaded, joint, None)));
-    let mut c = controller(&env, mode);
-    (0..n)
-        .filter(|&i| {
-            env.reset(derive_seed(seed, i));
-            run_episode(&mut env, &mut c, true).success_strict()
-        })
-        .count()
+    strict_successes_with(scenario, joint, None, mode, seed, n)
 }
 
 /// Whether each of `episodes` of `scenario` (start poses from `seed`) was a
@@ -264,4 +254,44 @@ fn a_limp_wrist_that_settles_by_turns_does_not_repeat_a_fruitless_grasp_search()
             "episode {i}: {searches} grasp searches"
         );
     }
+}
+
+#[test]
+fn a_locked_wrist_whose_command_moves_slowly_away_from_it_is_detected() {
+    // A panda_joint5 locked where it starts: the reach moves its command
+    // away from it slowly, and at a threshold of 0.15 rad the detector named
+    // it late or never, so the QP led the hand with a joint that did not
+    // move (11 of these 20 episodes). At 0.12 rad, with at most one joint
+    // declared failed (the healthy joints a failing one jerks lag for a
+    // moment too), `ftc eval` measures 17 of 20.
+    let strict = strict_successes_with(
+        "permanent",
+        Some("panda_joint5"),
+        Some(&FaultModel::Locked),
+        IkMode::QpFaultAware,
+        17,
+        20,
+    );
+    assert!(strict >= 15, "{strict} of 20 strict successes");
+}
+
+fn strict_successes_with(
+    scenario: &str,
+    joint: Option<&str>,
+    model: Option<&FaultModel>,
+    mode: IkMode,
+    seed: u64,
+    n: u64,
+) -> usize {
+    let mut env = DrawerEnv::shipped().unwrap();
+    let names = env.config().joint_names();
+    let loaded = Scenario::load_named(scenario, &names).unwrap();
+    env.set_fault_plan(FaultPlan::Scenario(retarget(&loaded, joint, model)));
+    let mut c = controller(&env, mode);
+    (0..n)
+        .filter(|&i| {
+            env.reset(derive_seed(seed, i));
+            run_episode(&mut env, &mut c, true).success_strict()
+        })
+        .count()
 }

@@ -107,6 +107,8 @@ pub struct IkBaselineConfig {
     pub detect_threshold_rad: f64,
     /// Consecutive suspect steps before a joint is declared failed.
     pub detect_window_steps: u32,
+    /// The most joints declared failed in one episode.
+    pub detect_max_failed: u32,
     /// The QP IK modes' settings.
     pub ik_qp: IkQpConfig,
 }
@@ -305,7 +307,11 @@ impl IkBaseline {
             failed_angle: [None; 7],
             previous_step: JointVector::zeros(),
             max_velocity,
-            detector: FaultDetector::new(cfg.detect_threshold_rad, cfg.detect_window_steps),
+            detector: FaultDetector::new(
+                cfg.detect_threshold_rad,
+                cfg.detect_window_steps,
+                cfg.detect_max_failed,
+            ),
             dt: task.timing.control_dt_s(),
             mode,
             cfg,
