@@ -3,6 +3,7 @@
     python3 scripts/results_table.py results/eval_policy_default.json results/eval_ik*.json
     python3 scripts/results_table.py --motion results/eval_ik-fault-aware.json
     python3 scripts/results_table.py --report results/report.json
+    python3 scripts/results_table.py --ceiling results/report.json
 
 With `--report`: the same table from `ftc report --out` JSON, over its headline cells (no fault and
 the paper's fault on panda_joint3 under each schedule), every controller of the report.
@@ -13,7 +14,9 @@ episodes (by name, % of the episodes). With `--motion`: per scenario and
 controller, the peak TCP speed, the mean share of physics steps within the
 Cartesian limits, and the episodes in which a joint not in fault motion
 passed its acceleration limit, with the worst ratio (all measured at the
-physics rate).
+physics rate). With `--ceiling`: per controller of a report, the mean strict success % over the matrix
+cells (every arm joint × schedule, fault models paper, locked and limp, the 100-episode headline cells
+left out) whose feasibility ceiling is at least 50 %, and how many of those cells are below 90 %.
 """
 
 from __future__ import annotations
@@ -80,7 +83,27 @@ def report(paths: list[str]) -> None:
         print(f"| {c['scenario']} | " + " | ".join(cell(source[n][k]["results"][n]) for n in names) + " |")
 
 
+def ceiling(paths: list[str]) -> None:
+    d = json.loads(Path(paths[0]).read_text())
+    names = {m["model"]: m["name"] for m in d["models"]}
+    feasible = {(x["model"], x["joint"]): x["feasible_rate"] for x in d["feasibility"] if x.get("checked")}
+    cells = [
+        c for c in d["cells"]
+        if c["joint"] and not c["headline_cell"]
+        and feasible.get((names.get(c["model"], c["model"]), c["joint"]), 0.0) >= 0.5
+    ]
+    print(f"| controller | mean strict success % over the {len(cells)} cells with a ceiling ≥ 50 % | cells below 90 % |")
+    print("|---|---|---|")
+    for c in d["controllers"]:
+        n = c["controller"]
+        rates = [x["results"][n]["success_strict_rate"] for x in cells]
+        print(f"| `{n}` | {100 * sum(rates) / len(rates):.1f} | {sum(r < 0.9 for r in rates)} of {len(rates)} |")
+
+
 def main(paths: list[str]) -> None:
+    if paths and paths[0] == "--ceiling":
+        ceiling(paths[1:])
+        return
     if paths and paths[0] == "--motion":
         motion(paths[1:])
         return
