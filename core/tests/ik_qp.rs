@@ -275,6 +275,8 @@ fn a_locked_wrist_whose_command_moves_slowly_away_from_it_is_detected() {
     assert!(strict >= 15, "{strict} of 20 strict successes");
 }
 
+/// Strict successes of `mode` over `n` episodes of `scenario`, its faults
+/// moved to `joint` and given `model` when those are given.
 fn strict_successes_with(
     scenario: &str,
     joint: Option<&str>,
@@ -294,4 +296,31 @@ fn strict_successes_with(
             run_episode(&mut env, &mut c, true).success_strict()
         })
         .count()
+}
+
+#[test]
+fn detector_settings_that_would_switch_detection_off_are_refused() {
+    let shipped =
+        std::fs::read_to_string(ftc_core::assets::asset("controllers/ik_baseline.yaml")).unwrap();
+    let dir = std::env::temp_dir().join(format!("ftc-ik-settings-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (from, to, field) in [
+        (
+            "detect_max_failed: 1",
+            "detect_max_failed: 0",
+            "detect_max_failed",
+        ),
+        (
+            "detect_window_steps: 15",
+            "detect_window_steps: 0",
+            "detect_window_steps",
+        ),
+    ] {
+        assert!(shipped.contains(from), "{from} not in the shipped settings");
+        let path = dir.join(format!("{field}.yaml"));
+        std::fs::write(&path, shipped.replace(from, to)).unwrap();
+        let err = IkBaselineConfig::from_file(&path).unwrap_err().to_string();
+        assert!(err.contains(field), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -42,7 +42,7 @@ impl FaultDetector {
 
     /// Feeds one step: the targets commanded last step and the positions measured now (rad).
     pub fn update(&mut self, step: u32, commanded: &[f64; 7], measured: &[f64; 7]) {
-        if self.failed.iter().filter(|f| **f).count() >= self.max_failed {
+        if self.all_declared() {
             return;
         }
         for i in 0..7 {
@@ -57,7 +57,7 @@ impl FaultDetector {
                     // The controller re-plans around the failed joint; give
                     // the others a fresh window to follow the new reference.
                     self.over = [0; 7];
-                    if self.failed.iter().filter(|f| **f).count() >= self.max_failed {
+                    if self.all_declared() {
                         return;
                     }
                 }
@@ -65,6 +65,11 @@ impl FaultDetector {
                 self.over[i] = 0;
             }
         }
+    }
+
+    /// Whether `max_failed` joints are declared: no other will be.
+    fn all_declared(&self) -> bool {
+        self.failed.iter().filter(|f| **f).count() >= self.max_failed
     }
 
     /// Which joints are declared failed.

@@ -120,7 +120,34 @@ impl IkBaselineConfig {
             path: path.into(),
             source,
         })?;
-        serde_yaml::from_str(&text).map_err(|e| CoreError::yaml(path, &e))
+        let cfg: Self = serde_yaml::from_str(&text).map_err(|e| CoreError::yaml(path, &e))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Refuses detector settings that would silently switch detection off:
+    /// a window of no steps, or no joint ever allowed to be declared failed.
+    pub fn validate(&self) -> Result<()> {
+        let refuse = |field: &str, value: u32, reason: &str| CoreError::InvalidValue {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        };
+        if self.detect_window_steps == 0 {
+            return Err(refuse(
+                "detect_window_steps",
+                0,
+                "expected at least 1 control step",
+            ));
+        }
+        if !(1..=7).contains(&self.detect_max_failed) {
+            return Err(refuse(
+                "detect_max_failed",
+                self.detect_max_failed,
+                "expected 1 to 7 arm joints",
+            ));
+        }
+        Ok(())
     }
 
     /// The shipped settings.
