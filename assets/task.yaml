@@ -38,15 +38,24 @@ scene:
     - [panda_link5, panda_link2]
   friction: 1.0
   restitution: 0.0
-  solver_iterations: 4
+  # Substeps per physics step (rapier's solver iterations). 2, with the
+  # contacts below, refuses what 4 with rapier's contact defaults refused,
+  # and deeper: docs/benchmarks.md (session 20) gives the refusal checks,
+  # the trajectories against an 8-substep scene, and the cost.
+  solver_iterations: 2
   # The arm's and the drawer's mass matrices once per physics step, not
-  # at each of the 4 substeps, as MuJoCo builds its mass matrix once
+  # at each of its substeps, as MuJoCo builds its mass matrix once
   # per time step: docs/benchmarks.md (session 18) gives the cost and
   # the accuracy (and why the accelerations stay per substep).
   multibody_dynamics_update: mass_matrix_once_per_step
-  # rapier's default is 0.02 m: contacts that far apart reach the solver. A
-  # grasp counts only touching contacts (robot.grasp_contact_distance_m).
-  contact_prediction_m: 0.005
+  # rapier's default, 0.02 m: contacts that far apart reach the solver, so
+  # a link closing fast on another (or on the floor) meets it within the
+  # step instead of a step late. A grasp counts only touching contacts
+  # (robot.grasp_contact_distance_m).
+  contact_prediction_m: 0.02
+  # rapier's default lets a contact sink 5 mm before the solver pushes it
+  # apart; 1 mm keeps links, pads and the floor within the refusal bounds.
+  contact_allowed_penetration_m: 0.001
 
 timing:
   physics_dt_s: 0.008333333333333333   # 1/120 s

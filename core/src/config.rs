@@ -81,6 +81,18 @@ pub struct SceneConfig {
     /// far ahead of touching (for stability), but only touching ones count
     /// as a grasp (`robot.grasp_contact_distance_m`).
     pub contact_prediction_m: f64,
+    /// Penetration a contact may keep without the solver pushing it apart,
+    /// m (rapier's `normalized_allowed_linear_error`, whose default is
+    /// 0.005): beyond it the contact is corrected. The honest-physics
+    /// refusals (links folded into each other, a hand driven into the
+    /// floor) bound what it may be.
+    #[serde(default = "default_contact_allowed_penetration_m")]
+    pub contact_allowed_penetration_m: f64,
+}
+
+/// rapier's default allowed penetration, m.
+fn default_contact_allowed_penetration_m() -> f64 {
+    0.005
 }
 
 /// What of the arm's and the drawer's dynamics rapier rebuilds at each of a
@@ -526,6 +538,14 @@ impl TaskConfig {
                 "robot.grasp_min_pad_force_n / grasp_contact_distance_m",
                 r.grasp_min_pad_force_n,
                 "must be ≥ 0",
+            ));
+        }
+        let slop = self.scene.contact_allowed_penetration_m;
+        if !(slop.is_finite() && slop >= 0.0) {
+            return Err(bad(
+                "scene.contact_allowed_penetration_m",
+                slop,
+                "must be finite and ≥ 0",
             ));
         }
         if self.scene.contact_prediction_m.is_nan() || self.scene.contact_prediction_m < 0.0 {

@@ -541,6 +541,7 @@ impl DrawerEnv {
             let hand_force = nalgebra::Vector3::from(self.contacts.hand_force_n);
             let reflex = self.monitor.observe(
                 &self.state.position[..ARM_JOINTS],
+                &self.state.velocity[..ARM_JOINTS],
                 &self.scene.tcp_pose(),
                 &hand_force,
                 &faulted,

@@ -74,6 +74,14 @@ fn assert_fingers_within_limits(scene: &PandaScene, what: &str, step: usize) {
     let lim = scene.joint_limits();
     let p = scene.state().position;
     for i in 7..9 {
+        let past = (lim[i].lower - p[i]).max(p[i] - lim[i].upper);
+        if past > 0.5 * FINGER_SLACK_M {
+            eprintln!(
+                "{what}, substep {step}: finger {} {:.2} mm past a limit",
+                i - 7,
+                1e3 * past
+            );
+        }
         assert!(
             p[i] >= lim[i].lower - FINGER_SLACK_M && p[i] <= lim[i].upper + FINGER_SLACK_M,
             "{what}, substep {step}: finger {} at {:.4} m, limits [{}, {}]",
@@ -198,17 +206,20 @@ fn folding_the_hand_into_the_base_makes_contact_and_stops_short() {
     scene.reset(&cfg.robot.default_pose, 0.0);
     let act = drive(&cfg, &scene, &q_fold, 20.0);
     let mut touched = false;
+    let mut deepest = 0.0_f64;
     for step in 0..600 {
         scene.substep(&act);
         let c = scene.self_contacts(0.0);
         touched |= !c.is_empty();
         let worst = c.iter().map(|c| c.distance).fold(0.0, f64::min);
+        deepest = deepest.min(worst);
         // Contacts are soft: a few mm of give under full effort, not a pass-through.
         assert!(
             worst > -0.005,
             "substep {step}: links interpenetrate: {c:?}"
         );
     }
+    eprintln!("deepest self-contact: {:.2} mm", -1e3 * deepest);
     assert!(touched, "the arm never met itself on its way to {q_fold:?}");
     assert!(!scene.went_non_finite());
 }
@@ -241,6 +252,10 @@ fn the_arm_driven_into_the_floor_stops_on_it() {
         // The fingertips reach 5 mm past the TCP; allow 3 mm of contact give.
         assert!(z > floor + 0.002, "substep {step}: TCP at z = {z:.4} m");
     }
+    eprintln!(
+        "lowest TCP: {:.2} mm above the floor",
+        1e3 * (lowest - floor)
+    );
     assert!(scene.touches_floor(), "the hand rests on the floor");
     assert!(
         lowest < floor + 0.03,

@@ -199,12 +199,19 @@ impl MotionMonitor {
         reflex
     }
 
-    /// Measures one physics step: the arm's joint positions `q` (rad), the
+    /// Measures one physics step: the arm's joint positions `q` (rad) and
+    /// velocities `qd` (rad/s, the physics' own at the end of the step), the
     /// TCP pose, the external force on the hand (N, base or world frame), and
     /// which joints have an active fault. Returns the first reflex it raises.
+    ///
+    /// A joint's speed is the larger of its mean over the step (the change
+    /// of `q`) and its speed at the end of it: a joint still accelerating
+    /// ends a step faster than it moved on average through it, and the FCI,
+    /// sampling at 1 kHz, would see that speed.
     pub fn observe(
         &mut self,
         q: &[f64],
+        qd: &[f64],
         tcp: &Isometry3<f64>,
         hand_force: &Vector3<f64>,
         faulted: &[bool; ARM_JOINTS],
@@ -218,6 +225,7 @@ impl MotionMonitor {
         for i in 0..ARM_JOINTS {
             let l = &self.joints[i];
             let (v, a, j) = advance(&mut self.measured[i], q[i], dt);
+            let v = if qd[i].abs() > v.abs() { qd[i] } else { v };
             let speed = v.abs() / l.velocity;
             if faulted[i] {
                 s.peak_faulted_joint_speed_ratio = s.peak_faulted_joint_speed_ratio.max(speed);
@@ -350,13 +358,13 @@ mod tests {
         faulted[4] = true;
         let f = Vector3::zeros();
         assert_eq!(
-            m.observe(&q, &Isometry3::identity(), &f, &faulted, 0.01),
+            m.observe(&q, &[0.0; 7], &Isometry3::identity(), &f, &faulted, 0.01),
             None
         );
         assert!(m.stats().peak_faulted_joint_speed_ratio > 1.1);
         q[4] = 0.05;
         let r = m
-            .observe(&q, &Isometry3::identity(), &f, &[false; 7], 0.02)
+            .observe(&q, &[0.0; 7], &Isometry3::identity(), &f, &[false; 7], 0.02)
             .unwrap();
         assert_eq!(r.kind, ReflexKind::JointVelocityViolation);
         assert_eq!(r.joint, Some(4));
@@ -364,6 +372,38 @@ mod tests {
         assert!(r
             .describe(&names)
             .starts_with("reflex: joint_velocity_violation panda_joint5 at 0.02 s"));
+    }
+
+    #[test]
+    fn a_joint_faster_than_its_limit_at_the_end_of_a_step_is_a_reflex_though_its_mean_was_within() {
+        // The bug: with 2 substeps a physics step, panda_joint7 under
+        // bang-bang actions ended a step at 2.616 rad/s (limit 2.61) while
+        // its position had moved at less than 2.61 rad/s on average over the
+        // step, and no reflex stopped the arm.
+        let mut m = monitor();
+        let mut q = [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0];
+        let f = Vector3::zeros();
+        let mut qd = [0.0; 7];
+        assert_eq!(
+            m.observe(&q, &qd, &Isometry3::identity(), &f, &[false; 7], 0.0),
+            None
+        );
+        // 2.5 rad/s on average over 1/120 s, 2.62 rad/s at the end.
+        q[6] = 2.5 / 120.0;
+        qd[6] = 2.62;
+        let r = m
+            .observe(
+                &q,
+                &qd,
+                &Isometry3::identity(),
+                &f,
+                &[false; 7],
+                1.0 / 120.0,
+            )
+            .unwrap();
+        assert_eq!(r.kind, ReflexKind::JointVelocityViolation);
+        assert_eq!(r.joint, Some(6));
+        assert_eq!(r.value, 2.62);
     }
 
     #[test]
@@ -386,12 +426,26 @@ mod tests {
         let q = [0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0];
         let small = Vector3::new(10.0, 0.0, -30.0);
         assert_eq!(
-            m.observe(&q, &Isometry3::identity(), &small, &[false; 7], 0.0),
+            m.observe(
+                &q,
+                &[0.0; 7],
+                &Isometry3::identity(),
+                &small,
+                &[false; 7],
+                0.0
+            ),
             None
         );
         let big = Vector3::new(0.0, 0.0, -45.0);
         let r = m
-            .observe(&q, &Isometry3::identity(), &big, &[false; 7], 0.0)
+            .observe(
+                &q,
+                &[0.0; 7],
+                &Isometry3::identity(),
+                &big,
+                &[false; 7],
+                0.0,
+            )
             .unwrap();
         assert_eq!(r.kind, ReflexKind::CartesianReflex);
     }

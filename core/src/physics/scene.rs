@@ -189,6 +189,9 @@ impl PandaScene {
         world.integration_parameters.contact_recycling = false;
         world.integration_parameters.normalized_prediction_distance =
             (s.contact_prediction_m / f64::from(world.integration_parameters.length_unit)) as f32;
+        world.integration_parameters.normalized_allowed_linear_error =
+            (s.contact_allowed_penetration_m / f64::from(world.integration_parameters.length_unit))
+                as f32;
 
         let base = s.robot_base.isometry();
         let arm_opts = BuildOptions {
