@@ -631,6 +631,32 @@ mod tests {
     }
 
     #[test]
+    fn a_negative_allowed_penetration_is_refused_and_an_absent_one_is_rapiers_default() {
+        let dir = std::env::temp_dir().join("ftc_cfg_test_allowed_penetration");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(
+            crate::assets::asset("franka_limits.yaml"),
+            dir.join("franka_limits.yaml"),
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(crate::assets::asset("task.yaml")).unwrap();
+        let shipped = "contact_allowed_penetration_m: 0.001";
+        assert!(text.contains(shipped));
+        let path = dir.join("task.yaml");
+        std::fs::write(
+            &path,
+            text.replace(shipped, "contact_allowed_penetration_m: -0.001"),
+        )
+        .unwrap();
+        let e = TaskConfig::from_file(&path).unwrap_err().to_string();
+        assert!(e.contains("scene.contact_allowed_penetration_m"), "{e}");
+        // Absent (task files written before the key): rapier's 5 mm.
+        std::fs::write(&path, text.replace(shipped, "")).unwrap();
+        let cfg = TaskConfig::from_file(&path).unwrap();
+        assert_eq!(cfg.scene.contact_allowed_penetration_m, 0.005);
+    }
+
+    #[test]
     fn unknown_field_names_file_and_line() {
         let dir = std::env::temp_dir().join("ftc_cfg_test");
         std::fs::create_dir_all(&dir).unwrap();
