@@ -38,11 +38,13 @@ scene:
     - [panda_link5, panda_link2]
   friction: 1.0
   restitution: 0.0
-  # Substeps per physics step (rapier's solver iterations). 2, with the
+  # Substeps per physics step (rapier's solver iterations). 3, with the
   # contacts below, refuses what 4 with rapier's contact defaults refused,
-  # and deeper: docs/benchmarks.md (session 20) gives the refusal checks,
-  # the trajectories against an 8-substep scene, and the cost.
-  solver_iterations: 2
+  # with more margin, and scores as an 8-substep scene does; 2 passed the
+  # refusal checks too but ended 4-5 % more episodes in reflexes than 8:
+  # docs/benchmarks.md (session 20) gives the checks, the trajectories
+  # against 8 substeps, and the cost.
+  solver_iterations: 3
   # The arm's and the drawer's mass matrices once per physics step, not
   # at each of its substeps, as MuJoCo builds its mass matrix once
   # per time step: docs/benchmarks.md (session 18) gives the cost and
