@@ -607,9 +607,11 @@ mod tests {
         assert_eq!(limits[0].max_velocity, 2.175);
     }
 
-    #[test]
-    fn finger_speed_limit_must_be_positive() {
-        let dir = std::env::temp_dir().join("ftc_cfg_test_finger_speed");
+    /// Where a test writes a variant of the shipped task file (`dir`, under
+    /// the temp folder, with the limits file it names beside it), and the
+    /// shipped file's text.
+    fn shipped_task_copy(dir: &str) -> (std::path::PathBuf, String) {
+        let dir = std::env::temp_dir().join(dir);
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::copy(
             crate::assets::asset("franka_limits.yaml"),
@@ -617,9 +619,14 @@ mod tests {
         )
         .unwrap();
         let text = std::fs::read_to_string(crate::assets::asset("task.yaml")).unwrap();
+        (dir.join("task.yaml"), text)
+    }
+
+    #[test]
+    fn finger_speed_limit_must_be_positive() {
+        let (path, text) = shipped_task_copy("ftc_cfg_test_finger_speed");
         let bad = text.replace("max_speed: 0.05", "max_speed: 0.0");
         assert_ne!(bad, text);
-        let path = dir.join("task.yaml");
         std::fs::write(&path, bad).unwrap();
         let e = TaskConfig::from_file(&path).unwrap_err().to_string();
         assert!(e.contains("actuators.fingers.max_speed"), "{e}");
@@ -632,17 +639,9 @@ mod tests {
 
     #[test]
     fn a_negative_allowed_penetration_is_refused_and_an_absent_one_is_rapiers_default() {
-        let dir = std::env::temp_dir().join("ftc_cfg_test_allowed_penetration");
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::copy(
-            crate::assets::asset("franka_limits.yaml"),
-            dir.join("franka_limits.yaml"),
-        )
-        .unwrap();
-        let text = std::fs::read_to_string(crate::assets::asset("task.yaml")).unwrap();
+        let (path, text) = shipped_task_copy("ftc_cfg_test_allowed_penetration");
         let shipped = "contact_allowed_penetration_m: 0.001";
         assert!(text.contains(shipped));
-        let path = dir.join("task.yaml");
         std::fs::write(
             &path,
             text.replace(shipped, "contact_allowed_penetration_m: -0.001"),
