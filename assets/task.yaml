@@ -123,6 +123,13 @@ motion:
   # at the physics rate; none: it is sent as is, and a command beyond a
   # motion generator's limits is a reflex, as on the robot.
   command_filter: limit_rate
+  # linear: the filter's input moves from the last 60 Hz target to the new
+  # one in equal parts over the control step's two physics steps, as a
+  # 1 kHz motion generator follows a slower command stream; hold: the new
+  # target at once. Held, the filter's command went in a 60 Hz staircase
+  # (0.6 then 0.2 mrad a physics step while pulling) and the hand on the bar
+  # shook by ±6 N at 60 Hz (docs/benchmarks.md, session 21).
+  command_interpolation: linear
   # The filter commands 85 % of each velocity and acceleration limit: the
   # simulated joint controller (PD with velocity and inertial M(q)·q̈
   # feed-forward) overshoots its command by up to ~15 % in acceleration, and

@@ -232,6 +232,21 @@ pub enum CommandFilter {
     None,
 }
 
+/// How a control step's target becomes the command of each physics step
+/// within it (the command filter then takes that command).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CommandInterpolation {
+    /// The new target at once, held through the control step: a staircase
+    /// at the control rate (what an absent key means, for older task files).
+    #[default]
+    Hold,
+    /// From the last control step's target to the new one in equal parts
+    /// over the control step's physics steps (a first-order hold), as a
+    /// 1 kHz motion generator follows a slower command stream.
+    Linear,
+}
+
 /// The robot's motion limits and command interface.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -240,6 +255,9 @@ pub struct MotionConfig {
     pub limits: PathBuf,
     /// The command filter.
     pub command_filter: CommandFilter,
+    /// How a control step's target is spread over its physics steps.
+    #[serde(default)]
+    pub command_interpolation: CommandInterpolation,
     /// Share of each velocity and acceleration limit the filter commands
     /// (after libfranka's margin): headroom for the simulated joint
     /// controller's tracking error, so that what moves stays within the

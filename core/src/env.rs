@@ -7,7 +7,7 @@ use std::sync::Arc;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{CommandFilter, TaskConfig};
+use crate::config::{CommandFilter, CommandInterpolation, TaskConfig};
 use crate::controller::{ControllerInput, ResidualBase};
 use crate::driver::{
     Actuation, DriveGains, DriverHealth, JointDriver, JointLimits, JointMeasurement,
@@ -107,6 +107,9 @@ pub struct DrawerEnv {
     stats: EpisodeStats,
     /// The command filter of each arm joint (libfranka's `limitRate`).
     limiters: [RateLimiter; ARM_JOINTS],
+    /// The arm targets of the control step before: the filter's input moves
+    /// from them to the new targets over the physics steps of a control step.
+    period_start_targets: [f64; ARM_JOINTS],
     monitor: MotionMonitor,
     /// The reflex that stopped the arm this episode, and where it holds it.
     reflex: Option<(Reflex, [f64; NUM_JOINTS])>,
@@ -179,6 +182,7 @@ impl DrawerEnv {
             tcp_speed: 0.0,
             stats: EpisodeStats::default(),
             limiters,
+            period_start_targets: [0.0; ARM_JOINTS],
             monitor,
             reflex: None,
             fault_motion: [false; ARM_JOINTS],
@@ -269,6 +273,8 @@ impl DrawerEnv {
         self.step = 0;
         self.state = self.scene.state();
         self.targets = self.state.position;
+        self.period_start_targets
+            .copy_from_slice(&self.state.position[..ARM_JOINTS]);
         for (f, &q) in self.limiters.iter_mut().zip(&self.state.position) {
             f.reset(q);
         }
@@ -488,20 +494,30 @@ impl DrawerEnv {
         }
         let mut actuation = [Actuation::Limp; NUM_JOINTS];
         let mut command = self.targets;
-        for sub in 0..self.cfg.timing.decimation {
+        let decimation = self.cfg.timing.decimation;
+        for sub in 0..decimation {
             let time = ctx.time + f64::from(sub + 1) * physics_dt;
             if self.reflex.is_none() {
-                if self.cfg.motion.command_filter == CommandFilter::LimitRate {
-                    for (c, (f, &t)) in command
+                // The share of the way from the last control step's targets
+                // to the new ones this physics step's command covers.
+                let share = match self.cfg.motion.command_interpolation {
+                    CommandInterpolation::Hold => 1.0,
+                    CommandInterpolation::Linear => f64::from(sub + 1) / f64::from(decimation),
+                };
+                let filter = self.cfg.motion.command_filter;
+                for (c, (f, (&t, &t0))) in command.iter_mut().zip(
+                    self.limiters
                         .iter_mut()
-                        .zip(self.limiters.iter_mut().zip(&self.targets))
-                    {
-                        *c = f.step(t, physics_dt);
-                    }
-                } else {
-                    for (f, &t) in self.limiters.iter_mut().zip(&self.targets) {
-                        f.reset(t);
-                    }
+                        .zip(self.targets.iter().zip(&self.period_start_targets)),
+                ) {
+                    let input = t0 + share * (t - t0);
+                    *c = match filter {
+                        CommandFilter::LimitRate => f.step(input, physics_dt),
+                        CommandFilter::None => {
+                            f.reset(input);
+                            input
+                        }
+                    };
                 }
                 if let Some(r) = self.monitor.check_command(&command[..ARM_JOINTS], time) {
                     self.trip(r);
@@ -564,6 +580,8 @@ impl DrawerEnv {
                 });
             }
         }
+        self.period_start_targets
+            .copy_from_slice(&self.targets[..ARM_JOINTS]);
         self.step += 1;
         let prev_drawer = self.stats_drawer_position();
         self.refresh_frames();
