@@ -275,6 +275,25 @@ fn a_locked_wrist_whose_command_moves_slowly_away_from_it_is_detected() {
     assert!(strict >= 15, "{strict} of 20 strict successes");
 }
 
+#[test]
+fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_collision_threshold()
+{
+    // The bug: panda_joint5 locked while the hand pulled the bar. Its command
+    // ran away from it at the pull's ~0.4 rad/s, the tracking error needed
+    // 0.3 s to reach 0.12 rad, and the bar pushed the hand past 40 N first:
+    // every one of these 20 episodes ended in a `cartesian_reflex`. The
+    // frozen-joint rule names it within 0.1 s: `ftc eval` measures 19 of 20.
+    let strict = strict_successes_with(
+        "works_first_half",
+        Some("panda_joint5"),
+        Some(&FaultModel::Locked),
+        IkMode::QpFaultAware,
+        0,
+        20,
+    );
+    assert!(strict >= 16, "{strict} of 20 strict successes");
+}
+
 /// Strict successes of `mode` over `n` episodes of `scenario`, its faults
 /// moved to `joint` and given `model` when those are given.
 fn strict_successes_with(
@@ -314,6 +333,21 @@ fn detector_settings_that_would_switch_detection_off_are_refused() {
             "detect_window_steps: 15",
             "detect_window_steps: 0",
             "detect_window_steps",
+        ),
+        (
+            "window_steps: 6,",
+            "window_steps: 32,",
+            "detect_frozen.window_steps",
+        ),
+        (
+            "min_command_rad: 0.02,",
+            "min_command_rad: 0.0,",
+            "detect_frozen.min_command_rad",
+        ),
+        (
+            "max_motion_share: 0.2 }",
+            "max_motion_share: 1.0 }",
+            "detect_frozen.max_motion_share",
         ),
     ] {
         assert!(shipped.contains(from), "{from} not in the shipped settings");

@@ -1,6 +1,36 @@
 //! Detects failed arm joints from the controller's own observations:
 //! commanded versus measured motion, never the drivers' diagnostics.
 
+use serde::{Deserialize, Serialize};
+
+/// Most control steps a [`FrozenJointRule`] may look back over.
+pub const MAX_FROZEN_WINDOW_STEPS: u32 = 31;
+
+/// A joint that does not move while it is commanded to, declared failed at
+/// once: over the last `window_steps` control steps its command moved at
+/// least `min_command_rad` and the joint less than `max_motion_share` of
+/// that, while every other arm joint tracked its command within the
+/// detector's threshold.
+///
+/// Why: a joint locked mid-pull lags its command at the pull's speed
+/// (~0.4 rad/s), so the tracking error takes ~0.3 s to reach the threshold,
+/// and the bar pushes the hand past the 40 N collision threshold first. A
+/// healthy joint jerked by another one's fault moves; a stuck joint driven
+/// elsewhere leaves the others off their commands too.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrozenJointRule {
+    /// Control steps looked back over (1 to [`MAX_FROZEN_WINDOW_STEPS`]).
+    pub window_steps: u32,
+    /// The least the command moved over the window, rad.
+    pub min_command_rad: f64,
+    /// The joint's own motion over the window, as a share of its command's, below which it is frozen.
+    pub max_motion_share: f64,
+}
+
+/// Ring of the last commanded and measured arm positions (rad).
+const HISTORY: usize = MAX_FROZEN_WINDOW_STEPS as usize + 1;
+
 /// Declares a joint failed when its measured angle stays farther than a
 /// threshold from the angle it was commanded to for a number of consecutive
 /// control steps. The fault-aware IK commands a smooth reference that a
@@ -19,6 +49,11 @@ pub struct FaultDetector {
     over: [u32; 7],
     failed: [bool; 7],
     detected_at_step: [Option<u32>; 7],
+    frozen: Option<FrozenJointRule>,
+    commanded_history: [[f64; 7]; HISTORY],
+    measured_history: [[f64; 7]; HISTORY],
+    /// Steps fed since the last reset.
+    steps_seen: usize,
 }
 
 impl FaultDetector {
@@ -32,12 +67,47 @@ impl FaultDetector {
             over: [0; 7],
             failed: [false; 7],
             detected_at_step: [None; 7],
+            frozen: None,
+            commanded_history: [[0.0; 7]; HISTORY],
+            measured_history: [[0.0; 7]; HISTORY],
+            steps_seen: 0,
         }
+    }
+
+    /// The same detector that also declares a frozen joint at once
+    /// ([`FrozenJointRule`]; its window is capped at [`MAX_FROZEN_WINDOW_STEPS`]).
+    pub fn with_frozen_rule(mut self, rule: Option<FrozenJointRule>) -> Self {
+        self.frozen = rule.map(|r| FrozenJointRule {
+            window_steps: r.window_steps.clamp(1, MAX_FROZEN_WINDOW_STEPS),
+            ..r
+        });
+        self
     }
 
     /// Forgets every detection.
     pub fn reset(&mut self) {
-        *self = Self::new(self.threshold_rad, self.window, self.max_failed as u32);
+        *self = Self::new(self.threshold_rad, self.window, self.max_failed as u32)
+            .with_frozen_rule(self.frozen);
+    }
+
+    /// Whether joint `i` is frozen by the rule, at the step just recorded.
+    fn is_frozen(&self, i: usize, commanded: &[f64; 7], measured: &[f64; 7]) -> bool {
+        let Some(rule) = self.frozen else {
+            return false;
+        };
+        let w = rule.window_steps as usize;
+        if self.steps_seen <= w {
+            return false;
+        }
+        let then = (self.steps_seen - 1 - w) % HISTORY;
+        let command_moved = (commanded[i] - self.commanded_history[then][i]).abs();
+        let joint_moved = (measured[i] - self.measured_history[then][i]).abs();
+        let others_track =
+            (0..7).all(|k| k == i || (commanded[k] - measured[k]).abs() <= self.threshold_rad);
+        others_track
+            && command_moved >= rule.min_command_rad
+            && joint_moved <= rule.max_motion_share * command_moved
+            && (commanded[i] - measured[i]).abs() >= 0.5 * rule.min_command_rad
     }
 
     /// Feeds one step: the targets commanded last step and the positions measured now (rad).
@@ -45,13 +115,18 @@ impl FaultDetector {
         if self.all_declared() {
             return;
         }
+        let slot = self.steps_seen % HISTORY;
+        self.commanded_history[slot] = *commanded;
+        self.measured_history[slot] = *measured;
+        self.steps_seen += 1;
         for i in 0..7 {
             if self.failed[i] {
                 continue;
             }
-            if (commanded[i] - measured[i]).abs() > self.threshold_rad {
+            let frozen = self.is_frozen(i, commanded, measured);
+            if frozen || (commanded[i] - measured[i]).abs() > self.threshold_rad {
                 self.over[i] += 1;
-                if self.over[i] >= self.window {
+                if frozen || self.over[i] >= self.window {
                     self.failed[i] = true;
                     self.detected_at_step[i] = Some(step);
                     // The controller re-plans around the failed joint; give
@@ -99,6 +174,60 @@ mod tests {
         assert!(d.failed()[2]);
         assert_eq!(d.detected_at_step(2), Some(2));
         assert_eq!(d.failed().iter().filter(|f| **f).count(), 1);
+    }
+
+    const FROZEN: FrozenJointRule = FrozenJointRule {
+        window_steps: 6,
+        min_command_rad: 0.02,
+        max_motion_share: 0.2,
+    };
+
+    /// The step at which panda_joint5 is declared failed while its command
+    /// ramps away at 0.4 rad/s (60 Hz) and the joint moves `joint_share` of
+    /// that; the other joints track theirs, or (`others_off`) panda_joint3 is
+    /// 0.3 rad off its command throughout.
+    fn declared_at(
+        rule: Option<FrozenJointRule>,
+        joint_share: f64,
+        others_off: bool,
+    ) -> Option<u32> {
+        let mut d = FaultDetector::new(0.12, 15, 1).with_frozen_rule(rule);
+        for step in 0..60 {
+            let c = 0.4 / 60.0 * f64::from(step);
+            let mut cmd = [0.0; 7];
+            let mut meas = [0.0; 7];
+            cmd[4] = c;
+            meas[4] = joint_share * c;
+            if others_off {
+                cmd[2] = 0.3;
+            }
+            d.update(step, &cmd, &meas);
+        }
+        d.detected_at_step(4)
+    }
+
+    #[test]
+    fn a_joint_that_stays_put_while_its_command_moves_is_declared_within_the_frozen_window() {
+        // Without the rule: once 0.12 rad behind (step 19) and 15 steps more.
+        assert_eq!(declared_at(None, 0.0, false), Some(32));
+        assert_eq!(declared_at(Some(FROZEN), 0.0, false), Some(6));
+        // Moving a tenth of its command is frozen too; half of it is not, and
+        // is left to the tracking-error window (0.12 rad behind at step 36).
+        assert_eq!(declared_at(Some(FROZEN), 0.1, false), Some(6));
+        assert_eq!(declared_at(Some(FROZEN), 0.5, false), Some(50));
+        assert_eq!(declared_at(None, 0.5, false), Some(50));
+        // After a reset the rule still holds.
+        let mut d = FaultDetector::new(0.12, 15, 1).with_frozen_rule(Some(FROZEN));
+        d.reset();
+        assert_eq!(d.frozen, Some(FROZEN));
+    }
+
+    #[test]
+    fn a_still_joint_while_another_is_off_its_command_is_left_to_the_tracking_window() {
+        // A stuck joint driven elsewhere jerks the arm: the still joint may be
+        // held by it, so only the tracking-error window may name it (here the
+        // off joint panda_joint3 is named first, by the window).
+        assert_eq!(declared_at(Some(FROZEN), 0.0, true), None);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use crate::physics::NUM_JOINTS;
 
 use super::{
     search_grasp, Controller, ControllerInput, DifferentialIkQp, DrawerTrajectory, FaultDetector,
-    GraspGoal, GraspPlan, IkQpConfig, Phase, QpIkTask,
+    FrozenJointRule, GraspGoal, GraspPlan, IkQpConfig, Phase, QpIkTask, MAX_FROZEN_WINDOW_STEPS,
 };
 
 /// How far a failed joint may move from the angle a reach plan was made
@@ -109,6 +109,10 @@ pub struct IkBaselineConfig {
     pub detect_window_steps: u32,
     /// The most joints declared failed in one episode.
     pub detect_max_failed: u32,
+    /// Declares a joint that does not move while commanded to at once
+    /// ([`FrozenJointRule`]); absent: only the tracking-error window.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detect_frozen: Option<FrozenJointRule>,
     /// The QP IK modes' settings.
     pub ik_qp: IkQpConfig,
 }
@@ -126,7 +130,8 @@ impl IkBaselineConfig {
     }
 
     /// Refuses detector settings that would silently switch detection off:
-    /// a window of no steps, or no joint ever allowed to be declared failed.
+    /// a window of no steps, or no joint ever allowed to be declared failed;
+    /// and a frozen-joint rule outside its ranges.
     pub fn validate(&self) -> Result<()> {
         let refuse = |field: &str, value: u32, reason: &str| CoreError::InvalidValue {
             field: field.into(),
@@ -146,6 +151,34 @@ impl IkBaselineConfig {
                 self.detect_max_failed,
                 "expected 1 to 7 arm joints",
             ));
+        }
+        if let Some(rule) = &self.detect_frozen {
+            if !(1..=MAX_FROZEN_WINDOW_STEPS).contains(&rule.window_steps) {
+                return Err(refuse(
+                    "detect_frozen.window_steps",
+                    rule.window_steps,
+                    &format!("expected 1 to {MAX_FROZEN_WINDOW_STEPS} control steps"),
+                ));
+            }
+            let bad = |field: &str, value: f64, reason: &str| CoreError::InvalidValue {
+                field: field.into(),
+                value: value.to_string(),
+                reason: reason.into(),
+            };
+            if !(rule.min_command_rad.is_finite() && rule.min_command_rad > 0.0) {
+                return Err(bad(
+                    "detect_frozen.min_command_rad",
+                    rule.min_command_rad,
+                    "expected a positive angle (rad)",
+                ));
+            }
+            if !(0.0..1.0).contains(&rule.max_motion_share) {
+                return Err(bad(
+                    "detect_frozen.max_motion_share",
+                    rule.max_motion_share,
+                    "expected a share in [0, 1)",
+                ));
+            }
         }
         Ok(())
     }
@@ -338,7 +371,8 @@ impl IkBaseline {
                 cfg.detect_threshold_rad,
                 cfg.detect_window_steps,
                 cfg.detect_max_failed,
-            ),
+            )
+            .with_frozen_rule(cfg.detect_frozen),
             dt: task.timing.control_dt_s(),
             mode,
             cfg,
