@@ -29,13 +29,12 @@ closed_loop_damping: 0.05
 detect_threshold_rad: 0.12
 detect_window_steps: 15
 detect_max_failed: 1
-# A joint that does not move while commanded to is declared failed at once:
-# over the last 6 control steps (0.1 s) its command moved at least 0.02 rad
-# and the joint less than a fifth of that, while every other joint tracked
-# within detect_threshold_rad. A joint locked mid-pull lags at the pull's
-# ~0.4 rad/s, 0.3 s to reach 0.12 rad, and the bar pushed the hand past 40 N
-# first (docs/ik_qp.md, rule 7).
-detect_frozen: { window_steps: 6, min_command_rad: 0.02, max_motion_share: 0.2 }
+# detect_frozen (off here): a joint that stays put while its command moves,
+# declared failed at once, e.g. { window_steps: 6, min_command_rad: 0.02,
+# max_motion_share: 0.2 }. It names a wrist locked mid-pull before the bar
+# pushes the hand past 40 N, but with 0.005 rad of observation noise it also
+# names healthy joints (no_fault 100 -> 78 %), so it is not shipped yet
+# (docs/ik_qp.md, rule 7).
 # The QP differential IK modes (ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle;
 # core/src/controller/differential_ik_qp.rs): one Clarabel QP per control
 # cycle over the joints' displacement, the Franka's limits as constraints.

@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use ftc_core::controller::{
-    run_episode, Controller, ControllerInput, IkBaseline, IkBaselineConfig, IkMode,
+    run_episode, Controller, ControllerInput, FrozenJointRule, IkBaseline, IkBaselineConfig, IkMode,
 };
 use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::fault::{derive_seed, FaultModel, Scenario};
@@ -282,8 +282,29 @@ fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_c
     // ran away from it at the pull's ~0.4 rad/s, the tracking error needed
     // 0.3 s to reach 0.12 rad, and the bar pushed the hand past 40 N first:
     // every one of these 20 episodes ended in a `cartesian_reflex`. The
-    // frozen-joint rule names it within 0.1 s: `ftc eval` measures 19 of 20.
-    let strict = strict_successes_with(
+    // frozen-joint rule (off in the shipped settings: observation noise
+    // trips it) names it within 0.1 s: `ftc eval` measures 19 of 20.
+    let mut with_rule = IkBaselineConfig::shipped().unwrap();
+    assert_eq!(
+        with_rule.detect_frozen, None,
+        "the shipped settings now freeze: update this test"
+    );
+    let without = strict_successes_of(
+        with_rule.clone(),
+        "works_first_half",
+        Some("panda_joint5"),
+        Some(&FaultModel::Locked),
+        IkMode::QpFaultAware,
+        0,
+        20,
+    );
+    with_rule.detect_frozen = Some(FrozenJointRule {
+        window_steps: 6,
+        min_command_rad: 0.02,
+        max_motion_share: 0.2,
+    });
+    let strict = strict_successes_of(
+        with_rule,
         "works_first_half",
         Some("panda_joint5"),
         Some(&FaultModel::Locked),
@@ -292,6 +313,10 @@ fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_c
         20,
     );
     assert!(strict >= 16, "{strict} of 20 strict successes");
+    assert!(
+        without <= 2,
+        "{without} of 20 without the rule: the test shows nothing"
+    );
 }
 
 /// Strict successes of `mode` over `n` episodes of `scenario`, its faults
@@ -304,11 +329,25 @@ fn strict_successes_with(
     seed: u64,
     n: u64,
 ) -> usize {
+    let shipped = IkBaselineConfig::shipped().unwrap();
+    strict_successes_of(shipped, scenario, joint, model, mode, seed, n)
+}
+
+/// [`strict_successes_with`] with these IK settings.
+fn strict_successes_of(
+    settings: IkBaselineConfig,
+    scenario: &str,
+    joint: Option<&str>,
+    model: Option<&FaultModel>,
+    mode: IkMode,
+    seed: u64,
+    n: u64,
+) -> usize {
     let mut env = DrawerEnv::shipped().unwrap();
     let names = env.config().joint_names();
     let loaded = Scenario::load_named(scenario, &names).unwrap();
     env.set_fault_plan(FaultPlan::Scenario(retarget(&loaded, joint, model)));
-    let mut c = controller(&env, mode);
+    let mut c = IkBaseline::new(mode, settings, Arc::clone(env.config())).unwrap();
     (0..n)
         .filter(|&i| {
             env.reset(derive_seed(seed, i));
@@ -334,25 +373,31 @@ fn detector_settings_that_would_switch_detection_off_are_refused() {
             "detect_window_steps: 0",
             "detect_window_steps",
         ),
-        (
-            "window_steps: 6,",
-            "window_steps: 32,",
-            "detect_frozen.window_steps",
-        ),
-        (
-            "min_command_rad: 0.02,",
-            "min_command_rad: 0.0,",
-            "detect_frozen.min_command_rad",
-        ),
-        (
-            "max_motion_share: 0.2 }",
-            "max_motion_share: 1.0 }",
-            "detect_frozen.max_motion_share",
-        ),
     ] {
         assert!(shipped.contains(from), "{from} not in the shipped settings");
         let path = dir.join(format!("{field}.yaml"));
         std::fs::write(&path, shipped.replace(from, to)).unwrap();
+        let err = IkBaselineConfig::from_file(&path).unwrap_err().to_string();
+        assert!(err.contains(field), "{err}");
+    }
+    // A frozen-joint rule outside its ranges (the shipped settings leave it off).
+    let rule = |w: u32, c: f64, m: f64| {
+        format!(
+            "detect_frozen: {{ window_steps: {w}, min_command_rad: {c}, max_motion_share: {m} }}\n"
+        )
+    };
+    let path = dir.join("detect_frozen.yaml");
+    std::fs::write(&path, format!("{shipped}{}", rule(6, 0.02, 0.2))).unwrap();
+    assert!(IkBaselineConfig::from_file(&path)
+        .unwrap()
+        .detect_frozen
+        .is_some());
+    for (text, field) in [
+        (rule(32, 0.02, 0.2), "detect_frozen.window_steps"),
+        (rule(6, 0.0, 0.2), "detect_frozen.min_command_rad"),
+        (rule(6, 0.02, 1.0), "detect_frozen.max_motion_share"),
+    ] {
+        std::fs::write(&path, format!("{shipped}{text}")).unwrap();
         let err = IkBaselineConfig::from_file(&path).unwrap_err().to_string();
         assert!(err.contains(field), "{err}");
     }
