@@ -10,9 +10,8 @@
 use std::sync::Arc;
 
 use ftc_core::config::{CommandInterpolation, TaskConfig};
-use ftc_core::controller::{Controller, ControllerInput, IkBaseline, IkBaselineConfig, IkMode};
+use ftc_core::controller::{run_episode_observed, IkBaseline, IkBaselineConfig, IkMode};
 use ftc_core::env::DrawerEnv;
-use ftc_core::physics::NUM_JOINTS;
 
 fn env_with(interpolation: CommandInterpolation) -> DrawerEnv {
     let mut cfg = TaskConfig::shipped().unwrap();
@@ -84,35 +83,16 @@ fn hand_forces_while_grasping(interpolation: CommandInterpolation) -> Vec<f64> {
     )
     .unwrap();
     env.reset(0);
-    ik.reset(&env.state().position);
-    let mut out = [0.0; NUM_JOINTS];
     let mut forces = Vec::new();
-    loop {
-        let s = *env.state();
-        ik.update(
-            &ControllerInput {
-                step: env.step_index(),
-                time_s: env.time(),
-                position: &s.position,
-                velocity: &s.velocity,
-                drawer_position: s.drawer_position,
-                drawer_velocity: s.drawer_velocity,
-                oracle_faults: None,
-            },
-            &mut out,
-        );
-        let r = env.step_targets(&out).unwrap();
+    let stats = run_episode_observed(&mut env, &mut ik, false, |env, _| {
         for p in env.physics_samples().iter().filter(|p| p.grasping) {
             forces.push(nalgebra::Vector3::from(p.contacts.hand_force_n).norm());
         }
-        if r.done {
-            assert!(
-                r.success,
-                "{interpolation:?}: the IK did not open the drawer"
-            );
-            break;
-        }
-    }
+    });
+    assert!(
+        stats.success,
+        "{interpolation:?}: the IK did not open the drawer"
+    );
     forces
 }
 
