@@ -29,12 +29,15 @@ closed_loop_damping: 0.05
 detect_threshold_rad: 0.12
 detect_window_steps: 15
 detect_max_failed: 1
-# detect_frozen (off here): a joint that stays put while its command moves,
-# declared failed at once, e.g. { window_steps: 6, min_command_rad: 0.02,
-# max_motion_share: 0.2 }. It names a wrist locked mid-pull before the bar
-# pushes the hand past 40 N, but with 0.005 rad of observation noise it also
-# names healthy joints (no_fault 100 -> 78 %), so it is not shipped yet
+# A joint that stays put while its command moves is declared failed at once:
+# over the last `window_steps` control steps its command moved at least
+# `min_command_rad` and the joint less than `max_motion_share` of that, each
+# end of the window the mean of `average_steps` samples. It names a wrist
+# locked mid-pull before the bar pushes the hand past 40 N. Over single samples
+# (average_steps 1, window 6) 0.005 rad of observation noise tripped it on
+# healthy joints (no_fault 100 -> 78 %); two averaged over 8 steps do not
 # (docs/ik_qp.md, rule 7).
+detect_frozen: { window_steps: 8, min_command_rad: 0.02, max_motion_share: 0.2, average_steps: 2 }
 # The QP differential IK modes (ik-qp, ik-qp-fault-aware, ik-qp-fault-aware-oracle;
 # core/src/controller/differential_ik_qp.rs): one Clarabel QP per control
 # cycle over the joints' displacement, the Franka's limits as constraints.

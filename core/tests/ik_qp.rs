@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use ftc_core::controller::{
-    run_episode, Controller, ControllerInput, FrozenJointRule, IkBaseline, IkBaselineConfig, IkMode,
+    run_episode, Controller, ControllerInput, IkBaseline, IkBaselineConfig, IkMode,
 };
 use ftc_core::env::{DrawerEnv, FaultPlan};
 use ftc_core::fault::{derive_seed, FaultModel, Scenario};
@@ -279,18 +279,20 @@ fn a_locked_wrist_whose_command_moves_slowly_away_from_it_is_detected() {
 fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_collision_threshold()
 {
     // The bug: panda_joint5 locked while the hand pulled the bar. Its command
-    // ran away from it at the pull's ~0.4 rad/s, the tracking error needed
+    // ran away from it at the pull's ~0.24 rad/s, the tracking error needed
     // 0.3 s to reach 0.12 rad, and the bar pushed the hand past 40 N first:
     // every one of these 20 episodes ended in a `cartesian_reflex`. The
-    // frozen-joint rule (off in the shipped settings: observation noise
-    // trips it) names it within 0.1 s: `ftc eval` measures 19 of 20.
-    let mut with_rule = IkBaselineConfig::shipped().unwrap();
-    assert_eq!(
-        with_rule.detect_frozen, None,
-        "the shipped settings now freeze: update this test"
+    // shipped frozen-joint rule names it within 0.15 s: 15 of these 20 are
+    // strict successes (`ftc eval ... --seed 0`; 37 of 40 at seed 9300).
+    let shipped = IkBaselineConfig::shipped().unwrap();
+    assert!(
+        shipped.detect_frozen.is_some(),
+        "the shipped settings no longer freeze: update this test"
     );
+    let mut without_rule = shipped.clone();
+    without_rule.detect_frozen = None;
     let without = strict_successes_of(
-        with_rule.clone(),
+        without_rule,
         "works_first_half",
         Some("panda_joint5"),
         Some(&FaultModel::Locked),
@@ -298,13 +300,8 @@ fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_c
         0,
         20,
     );
-    with_rule.detect_frozen = Some(FrozenJointRule {
-        window_steps: 6,
-        min_command_rad: 0.02,
-        max_motion_share: 0.2,
-    });
     let strict = strict_successes_of(
-        with_rule,
+        shipped,
         "works_first_half",
         Some("panda_joint5"),
         Some(&FaultModel::Locked),
@@ -312,7 +309,7 @@ fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_c
         0,
         20,
     );
-    assert!(strict >= 16, "{strict} of 20 strict successes");
+    assert!(strict >= 13, "{strict} of 20 strict successes");
     assert!(
         without <= 2,
         "{without} of 20 without the rule: the test shows nothing"
@@ -380,7 +377,12 @@ fn detector_settings_that_would_switch_detection_off_are_refused() {
         let err = IkBaselineConfig::from_file(&path).unwrap_err().to_string();
         assert!(err.contains(field), "{err}");
     }
-    // A frozen-joint rule outside its ranges (the shipped settings leave it off).
+    // A frozen-joint rule outside its ranges, in place of the shipped one.
+    let shipped: String = shipped
+        .lines()
+        .filter(|l| !l.starts_with("detect_frozen:"))
+        .map(|l| format!("{l}\n"))
+        .collect();
     let rule = |w: u32, c: f64, m: f64| {
         format!(
             "detect_frozen: {{ window_steps: {w}, min_command_rad: {c}, max_motion_share: {m} }}\n"
@@ -396,6 +398,14 @@ fn detector_settings_that_would_switch_detection_off_are_refused() {
         (rule(32, 0.02, 0.2), "detect_frozen.window_steps"),
         (rule(6, 0.0, 0.2), "detect_frozen.min_command_rad"),
         (rule(6, 0.02, 1.0), "detect_frozen.max_motion_share"),
+        (
+            rule(6, 0.02, 0.2).replace(" }", ", average_steps: 0 }"),
+            "detect_frozen.average_steps",
+        ),
+        (
+            rule(6, 0.02, 0.2).replace(" }", ", average_steps: 9 }"),
+            "detect_frozen.average_steps",
+        ),
     ] {
         std::fs::write(&path, format!("{shipped}{text}")).unwrap();
         let err = IkBaselineConfig::from_file(&path).unwrap_err().to_string();

@@ -116,9 +116,14 @@ def test_graph_rate_and_messages(probe: Probe, rust_node: RustNodeLauncher) -> N
     assert list(last.name) == JOINTS
     assert len(last.position) == len(last.velocity) == len(last.effort) == 9
     assert all(math.isfinite(v) for v in [*last.position, *last.velocity, *last.effort])
-    # Stamps are simulation time, one control period apart (no step is skipped at this rate).
-    steps = {round((b - a) / DT_NS) for a, b in itertools.pairwise(map(stamp_ns, msgs))}
-    assert steps == {1}, steps
+    # Stamps are simulation time: whole control periods apart, nearly always one.
+    # A reader that falls more than 10 samples behind loses samples by design (the
+    # publisher's `qos::realtime_topic` refuses a sample rather than block the
+    # control loop), so on a loaded 2-core machine a gap of several periods is the
+    # transport, not a skipped step (CI at a354af7 saw one gap of 15 periods).
+    gaps = [(b - a) / DT_NS for a, b in itertools.pairwise(map(stamp_ns, msgs))]
+    assert all(round(g) >= 1 and abs(g - round(g)) < 1e-3 for g in gaps), gaps
+    assert sum(round(g) == 1 for g in gaps) >= 0.9 * len(gaps), gaps
 
     drawer = probe.first(JointState, "/panda_sim/drawer_state")
     assert drawer is not None and list(drawer.name) == ["drawer_top_joint"]

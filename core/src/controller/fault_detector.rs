@@ -6,6 +6,9 @@ use serde::{Deserialize, Serialize};
 /// Most control steps a [`FrozenJointRule`] may look back over.
 pub const MAX_FROZEN_WINDOW_STEPS: u32 = 31;
 
+/// Most samples a [`FrozenJointRule`] may average at each end of its window.
+pub const MAX_FROZEN_AVERAGE_STEPS: u32 = 8;
+
 /// A joint that does not move while it is commanded to, declared failed at
 /// once: over the last `window_steps` control steps its command moved at
 /// least `min_command_rad` and the joint less than `max_motion_share` of
@@ -17,6 +20,11 @@ pub const MAX_FROZEN_WINDOW_STEPS: u32 = 31;
 /// and the bar pushes the hand past the 40 N collision threshold first. A
 /// healthy joint jerked by another one's fault moves; a stuck joint driven
 /// elsewhere leaves the others off their commands too.
+///
+/// Both ends of the window may be means of `average_steps` samples: with
+/// measurement noise σ, the motion seen over the window then has a spread of
+/// σ·√(2/k) instead of σ·√2, and so has a command computed from the noisy
+/// measurement.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrozenJointRule {
@@ -26,10 +34,22 @@ pub struct FrozenJointRule {
     pub min_command_rad: f64,
     /// The joint's own motion over the window, as a share of its command's, below which it is frozen.
     pub max_motion_share: f64,
+    /// Samples averaged at each end of the window (1 to
+    /// [`MAX_FROZEN_AVERAGE_STEPS`]); absent: 1, the samples themselves.
+    #[serde(default = "one_sample", skip_serializing_if = "is_one_sample")]
+    pub average_steps: u32,
+}
+
+fn one_sample() -> u32 {
+    1
+}
+
+fn is_one_sample(n: &u32) -> bool {
+    *n == 1
 }
 
 /// Ring of the last commanded and measured arm positions (rad).
-const HISTORY: usize = MAX_FROZEN_WINDOW_STEPS as usize + 1;
+const HISTORY: usize = (MAX_FROZEN_WINDOW_STEPS + MAX_FROZEN_AVERAGE_STEPS) as usize;
 
 /// Declares a joint failed when its measured angle stays farther than a
 /// threshold from the angle it was commanded to for a number of consecutive
@@ -79,6 +99,7 @@ impl FaultDetector {
     pub fn with_frozen_rule(mut self, rule: Option<FrozenJointRule>) -> Self {
         self.frozen = rule.map(|r| FrozenJointRule {
             window_steps: r.window_steps.clamp(1, MAX_FROZEN_WINDOW_STEPS),
+            average_steps: r.average_steps.clamp(1, MAX_FROZEN_AVERAGE_STEPS),
             ..r
         });
         self
@@ -90,24 +111,40 @@ impl FaultDetector {
             .with_frozen_rule(self.frozen);
     }
 
+    /// Joint `i`'s mean commanded and measured angle (rad) over the `n`
+    /// samples recorded `ago` steps before the last one and earlier.
+    fn mean_at(&self, i: usize, ago: usize, n: usize) -> (f64, f64) {
+        let (mut c, mut m) = (0.0, 0.0);
+        for back in ago..ago + n {
+            let slot = (self.steps_seen - 1 - back) % HISTORY;
+            c += self.commanded_history[slot][i];
+            m += self.measured_history[slot][i];
+        }
+        let n = n as f64;
+        (c / n, m / n)
+    }
+
     /// Whether joint `i` is frozen by the rule, at the step just recorded.
     fn is_frozen(&self, i: usize, commanded: &[f64; 7], measured: &[f64; 7]) -> bool {
         let Some(rule) = self.frozen else {
             return false;
         };
-        let w = rule.window_steps as usize;
-        if self.steps_seen <= w {
+        let (w, n) = (rule.window_steps as usize, rule.average_steps as usize);
+        if self.steps_seen < w + n {
             return false;
         }
-        let then = (self.steps_seen - 1 - w) % HISTORY;
-        let command_moved = (commanded[i] - self.commanded_history[then][i]).abs();
-        let joint_moved = (measured[i] - self.measured_history[then][i]).abs();
         let others_track =
             (0..7).all(|k| k == i || (commanded[k] - measured[k]).abs() <= self.threshold_rad);
-        others_track
-            && command_moved >= rule.min_command_rad
+        if !others_track {
+            return false;
+        }
+        let (c_now, m_now) = self.mean_at(i, 0, n);
+        let (c_then, m_then) = self.mean_at(i, w, n);
+        let command_moved = (c_now - c_then).abs();
+        let joint_moved = (m_now - m_then).abs();
+        command_moved >= rule.min_command_rad
             && joint_moved <= rule.max_motion_share * command_moved
-            && (commanded[i] - measured[i]).abs() >= 0.5 * rule.min_command_rad
+            && (c_now - m_now).abs() >= 0.5 * rule.min_command_rad
     }
 
     /// Feeds one step: the targets commanded last step and the positions measured now (rad).
@@ -180,6 +217,7 @@ mod tests {
         window_steps: 6,
         min_command_rad: 0.02,
         max_motion_share: 0.2,
+        average_steps: 1,
     };
 
     /// The step at which panda_joint5 is declared failed while its command
@@ -220,6 +258,79 @@ mod tests {
         let mut d = FaultDetector::new(0.12, 15, 1).with_frozen_rule(Some(FROZEN));
         d.reset();
         assert_eq!(d.frozen, Some(FROZEN));
+    }
+
+    /// Gaussian samples of standard deviation `sigma` from a fixed seed
+    /// (xorshift64 and Box–Muller), for the noise tests.
+    struct Noise(u64);
+
+    impl Noise {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        }
+
+        fn gauss(&mut self, sigma: f64) -> f64 {
+            let (u, v) = (self.uniform(), self.uniform());
+            sigma * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        }
+    }
+
+    /// Over `episodes` runs of 300 steps with measurement noise σ 0.005 rad,
+    /// in how many panda_joint5 was declared failed, and the latest step it
+    /// was. Its command ramps at 0.24 rad/s, computed from the noisy
+    /// measurement as a closed-loop IK's is; the joint follows it one step
+    /// late, or (`locked_at`) stops there.
+    fn noisy_declarations(rule: FrozenJointRule, locked_at: Option<u32>) -> (usize, u32) {
+        let (mut declared, mut latest) = (0, 0);
+        for seed in 1..=40_u64 {
+            let mut noise = Noise(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let mut d = FaultDetector::new(0.12, 15, 1).with_frozen_rule(Some(rule));
+            let mut joint = [0.0; 7];
+            // What was seen a step ago: the command fed now was computed from it.
+            let mut seen_before = [0.0; 7];
+            for step in 0..300 {
+                let ramp = 0.24 / 60.0 * f64::from(step);
+                // The others hold still, commanded where they were seen.
+                let mut cmd = seen_before;
+                cmd[4] = ramp + (seen_before[4] - joint[4]);
+                if locked_at.is_none_or(|s| step < s) {
+                    joint[4] = ramp;
+                }
+                let mut meas = joint;
+                meas.iter_mut().for_each(|q| *q += noise.gauss(0.005));
+                d.update(step, &cmd, &meas);
+                seen_before = meas;
+            }
+            if let Some(at) = d.detected_at_step(4) {
+                declared += 1;
+                latest = latest.max(at);
+            }
+        }
+        (declared, latest)
+    }
+
+    #[test]
+    fn observation_noise_trips_the_frozen_rule_on_a_healthy_joint_unless_it_averages() {
+        // The bug: with σ 0.005 rad of observation noise the rule over single
+        // samples named healthy joints (ftc eval --perturb obs_noise=0.005:
+        // no_fault 100 -> 78 %). Averaging two samples at each end of a
+        // longer window tells the noise from a frozen joint.
+        let averaged = FrozenJointRule {
+            window_steps: 8,
+            min_command_rad: 0.02,
+            max_motion_share: 0.2,
+            average_steps: 2,
+        };
+        let (false_alarms, _) = noisy_declarations(FROZEN, None);
+        assert!(false_alarms >= 5, "{false_alarms} of 40");
+        assert_eq!(noisy_declarations(averaged, None), (0, 0));
+        // A joint locked at step 100 is still named within 10 steps (0.17 s).
+        let (declared, latest) = noisy_declarations(averaged, Some(100));
+        assert_eq!(declared, 40);
+        assert!((100..=110).contains(&latest), "{latest}");
     }
 
     #[test]

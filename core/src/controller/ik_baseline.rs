@@ -12,7 +12,8 @@ use crate::physics::NUM_JOINTS;
 
 use super::{
     search_grasp, Controller, ControllerInput, DifferentialIkQp, DrawerTrajectory, FaultDetector,
-    FrozenJointRule, GraspGoal, GraspPlan, IkQpConfig, Phase, QpIkTask, MAX_FROZEN_WINDOW_STEPS,
+    FrozenJointRule, GraspGoal, GraspPlan, IkQpConfig, Phase, QpIkTask, MAX_FROZEN_AVERAGE_STEPS,
+    MAX_FROZEN_WINDOW_STEPS,
 };
 
 /// How far a failed joint may move from the angle a reach plan was made
@@ -158,6 +159,13 @@ impl IkBaselineConfig {
                     "detect_frozen.window_steps",
                     rule.window_steps,
                     &format!("expected 1 to {MAX_FROZEN_WINDOW_STEPS} control steps"),
+                ));
+            }
+            if !(1..=MAX_FROZEN_AVERAGE_STEPS).contains(&rule.average_steps) {
+                return Err(refuse(
+                    "detect_frozen.average_steps",
+                    rule.average_steps,
+                    &format!("expected 1 to {MAX_FROZEN_AVERAGE_STEPS} samples"),
                 ));
             }
             let bad = |field: &str, value: f64, reason: &str| CoreError::InvalidValue {

@@ -11,7 +11,9 @@ mod residual;
 mod trajectory;
 
 pub use differential_ik_qp::{DifferentialIkQp, IkQpConfig, QpIkTask, QpSolveInfo};
-pub use fault_detector::{FaultDetector, FrozenJointRule, MAX_FROZEN_WINDOW_STEPS};
+pub use fault_detector::{
+    FaultDetector, FrozenJointRule, MAX_FROZEN_AVERAGE_STEPS, MAX_FROZEN_WINDOW_STEPS,
+};
 pub(crate) use grasp_plan::{grasp_set_samples, pull_path};
 pub use grasp_plan::{search_grasp, GraspGoal, GraspPlan, GraspSearch};
 pub use ik_baseline::{IkBaseline, IkBaselineConfig, IkMode};
