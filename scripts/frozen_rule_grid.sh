@@ -19,7 +19,12 @@ VARIANTS=("$@")
 [ ${#VARIANTS[@]} -gt 0 ] || VARIANTS=(none "6,0.02,0.2,1" "10,0.025,0.2,2" "6,0.02,0.2,2" "8,0.02,0.2,2")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-rate() { python3 -c 'import json,sys; print(" ".join(f"{100*s[\"success_strict_rate\"]:.1f}" for s in json.load(open(sys.argv[1]))["scenarios"]))' "$1"; }
+rate() {
+  python3 - "$1" <<'PY'
+import json, sys
+print(" ".join(f"{100 * s['success_strict_rate']:.1f}" for s in json.load(open(sys.argv[1]))["scenarios"]))
+PY
+}
 echo "| rule | noise no_fault | noise fault_mid_motion | noise permanent | locked j5 works_first_half | locked j5 fault_mid_motion | locked j6 works_first_half | locked j6 fault_mid_motion |"
 echo "|---|---|---|---|---|---|---|---|"
 for v in "${VARIANTS[@]}"; do

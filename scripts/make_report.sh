@@ -32,7 +32,9 @@ STAGES="${STAGES:-report,eval}"
 PYTHON="${PYTHON:-.venv/bin/python}"
 FTC=./target/release/ftc
 
-cargo build --release -p ftc-cli
+# The workspace build (shared with the tests and train_default.sh), not -p: a
+# -p build unifies other features and recompiles most of the tree (~8 min here).
+cargo build --release --workspace --bins
 mkdir -p results/traces results/plots
 
 if [[ ",$STAGES," == *,report,* ]]; then
