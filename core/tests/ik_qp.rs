@@ -279,7 +279,7 @@ fn a_locked_wrist_whose_command_moves_slowly_away_from_it_is_detected() {
 fn a_wrist_locked_mid_pull_is_declared_before_the_bar_pushes_the_hand_past_the_collision_threshold()
 {
     // The bug: panda_joint5 locked while the hand pulled the bar. Its command
-    // ran away from it at the pull's ~0.24 rad/s, the tracking error needed
+    // ran away from it at the pull's ~0.4 rad/s, the tracking error needed
     // 0.3 s to reach 0.12 rad, and the bar pushed the hand past 40 N first:
     // every one of these 20 episodes ended in a `cartesian_reflex`. The
     // shipped frozen-joint rule names it within 0.15 s: 15 of these 20 are
